@@ -5,9 +5,9 @@ all with the mesh phase as the independent variable, the same packed parameters
 (:meth:`GearDynamics.packed_parameters`) and the same TVMS table, so that only the integrator and the
 language differ:
 
-* :class:`PythonGearModel`: the right-hand side and the RK4 step (with the contact-event split of
-  ``_kernels.rk4_step_events``) written in plain Python on floats and lists, including a plain-Python port
-  of the bilinear TVMS lookup ``mesh_stiffness_interp``.  It is what the kernel would cost without Numba.
+* :class:`PythonGearModel`: the right-hand side and the RK4 step (with the kernel's contact-event split)
+  written in plain Python on floats and lists, including a plain-Python port of the bilinear TVMS lookup
+  ``mesh_stiffness_interp``.  It is what the kernel would cost without Numba.
 * :class:`ScipyGearRHS` + :func:`solve_ivp_stretch`: ``scipy.integrate.solve_ivp`` (RK45, DOP853, ...) on the
   model's right-hand side; the state carries the elapsed time as an 11th entry (``dt/dphase``).  The
   right-hand side is either the compiled ``_kernels.rhs_phase`` called from Python (``rhs="numba"``, the
@@ -115,10 +115,12 @@ class PythonStretch:
 class PythonGearModel:
     """Plain-Python (no Numba, no numpy in the loop) RK4 of the model the kernels integrate.
 
-    The right-hand side mirrors ``_kernels.rhs_phase`` line by line; the step mirrors
-    ``_kernels.rk4_step_events`` as of commit b34ed5f (classical RK4 in mesh phase, split at a change of
-    contact zone located by bisection on the cubic Hermite interpolant of the mesh deflection along the
-    start zone's locked trajectory).  Parameters are unpacked into
+    The right-hand side mirrors ``_kernels.rhs_phase`` line by line; the step is the kernel's algorithm
+    (classical RK4 in mesh phase, split at a change of contact zone located on the cubic Hermite interpolant
+    of the mesh deflection along the start zone's locked trajectory), written as the kernel had it at commit
+    b34ed5f: every stage evaluated on the fly, the crossing found by 48 bisections (the kernel now reads
+    tabulated stage inputs and finds the same crossing by safeguarded Newton, ``hermite_crossing``: the two
+    agree to round-off, which ``tests/test_benchmark_references.py`` checks).  Parameters are unpacked into
     attributes once, as a careful Python programmer would.
 
     :param model: the gear model (its TVMS table and geometry are used).
@@ -274,7 +276,7 @@ class PythonGearModel:
     def rk4_step_events(
         self, s: list[float], phase: float, h: float, fraction0: float, dfraction: float
     ) -> tuple[float, bool]:
-        """RK4 step split at a contact-zone change, as ``_kernels.rk4_step_events``; returns (dt, split).
+        """RK4 step split at a contact-zone change, as the kernel's event split; returns (dt, split).
 
         A trial step with the force law following delta; if the contact zone changed, the step is redone
         with the start zone's law locked, and if that trajectory leaves the zone too, the crossing is located

@@ -507,3 +507,27 @@ def test_report_lists_the_derived_quantities(tvms_model: GearDynamics) -> None:
     np.testing.assert_allclose(rep["natural_frequencies_hz"], expected, rtol=1e-9)
     assert rep["static_dte_m"] == pytest.approx(tvms_model.static_state(100.0)[4])
     assert "GearDynamics(z_p=25" in repr(tvms_model)
+
+
+def test_hermite_crossing_is_a_root_of_the_cubic_in_its_bracket() -> None:
+    """The event locator returns a real root in [0, 1] of the cubic Hermite interpolant (roots by numpy's
+    companion-matrix eigenvalues), for random data with a sign change, flat ends and a root at an end."""
+    from ecvt_gym.dynamics._kernels import hermite_crossing
+
+    rng = np.random.default_rng(7)
+    cases = [(1.0, -1.0, 0.0, 0.0), (0.0, -2.0, 1.0, 1.0), (3e-7, -1e-7, -4e-7, 9e-7), (-1.0, 1e-300, 5.0, -5.0)]
+    for _ in range(300):
+        g0, g1 = rng.uniform(1e-9, 1e-5, 2) * np.array([1.0, -1.0]) * rng.choice([-1.0, 1.0])
+        m0, m1 = rng.normal(0.0, 3e-5, 2)
+        cases.append((float(g0), float(g1), float(m0), float(m1)))
+    for g0, g1, m0, m1 in cases:
+        coeffs = [2.0 * (g0 - g1) + m0 + m1, 3.0 * (g1 - g0) - 2.0 * m0 - m1, m0, g0]  # highest power first
+        theta = hermite_crossing(g0, g1, m0, m1)
+        assert 0.0 <= theta <= 1.0
+        value = np.polyval(coeffs, theta)
+        scale = max(abs(g0), abs(g1), abs(m0), abs(m1))
+        assert abs(value) <= 1e-12 * scale
+        roots = np.roots(np.trim_zeros(coeffs, "f")) if any(coeffs) else np.array([])
+        real = roots[np.abs(roots.imag) <= 1e-9].real
+        if real.size and g0 != 0.0:
+            assert np.min(np.abs(real - theta)) <= 1e-6

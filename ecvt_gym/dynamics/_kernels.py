@@ -199,386 +199,6 @@ def rhs_phase(
 
 
 @njit(cache=True, nogil=True)
-def ste_stage_values(phase, h, p):
-    """STE e (m) and de/dphase (m per cycle) at the start, middle and end of a step of ``h`` cycles."""
-    amp = p[P_STE_AMPLITUDE]
-    angle0 = TWO_PI * phase + p[P_STE_PHASE]
-    angle_mid = angle0 + math.pi * h
-    angle1 = angle0 + TWO_PI * h
-    return (
-        amp * math.sin(angle0),
-        amp * TWO_PI * math.cos(angle0),
-        amp * math.sin(angle_mid),
-        amp * TWO_PI * math.cos(angle_mid),
-        amp * math.sin(angle1),
-        amp * TWO_PI * math.cos(angle1),
-    )
-
-
-@njit(cache=True, nogil=True)
-def rk4_step(
-    s,
-    phase,
-    h,
-    fraction0,
-    dfraction,
-    p,
-    table,
-    ln_torque_grid,
-    speed_bp_rpm,
-    torque_bp_nm,
-    zone_lock,
-    k1,
-    k2,
-    k3,
-    k4,
-    tmp,
-):
-    """One classical RK4 step of ``h`` mesh cycles, in place on ``s``; returns the time increment (s).
-
-    ``fraction0`` and ``dfraction`` give the ramp position at the step start and its increment over the
-    step; ``zone_lock`` is passed to :func:`rhs_phase`.  ``k1 .. k4`` and ``tmp`` are caller-owned work
-    arrays of N_STATE entries (``k1`` keeps the derivative at the step start).
-    """
-    e0, r0, e_mid, r_mid, e1, r1 = ste_stage_values(phase, h, p)
-    return rk4_step_ste(
-        s,
-        phase,
-        h,
-        fraction0,
-        dfraction,
-        p,
-        table,
-        ln_torque_grid,
-        speed_bp_rpm,
-        torque_bp_nm,
-        zone_lock,
-        e0,
-        r0,
-        e_mid,
-        r_mid,
-        e1,
-        r1,
-        k1,
-        k2,
-        k3,
-        k4,
-        tmp,
-    )
-
-
-@njit(cache=True, nogil=True)
-def rk4_step_ste(
-    s,
-    phase,
-    h,
-    fraction0,
-    dfraction,
-    p,
-    table,
-    ln_torque_grid,
-    speed_bp_rpm,
-    torque_bp_nm,
-    zone_lock,
-    e0,
-    r0,
-    e_mid,
-    r_mid,
-    e1,
-    r1,
-    k1,
-    k2,
-    k3,
-    k4,
-    tmp,
-):
-    """:func:`rk4_step` with the STE values of its three stage phases given (see :func:`ste_stage_values`)."""
-    half = 0.5 * h
-    g1 = rhs_phase(
-        s, phase, fraction0, p, table, ln_torque_grid, speed_bp_rpm, torque_bp_nm, zone_lock, e0, r0, k1
-    )
-    for i in range(N_STATE):
-        tmp[i] = s[i] + half * k1[i]
-    fmid = fraction0 + 0.5 * dfraction
-    pmid = phase + half
-    g2 = rhs_phase(
-        tmp, pmid, fmid, p, table, ln_torque_grid, speed_bp_rpm, torque_bp_nm, zone_lock, e_mid, r_mid, k2
-    )
-    for i in range(N_STATE):
-        tmp[i] = s[i] + half * k2[i]
-    rhs_phase(
-        tmp, pmid, fmid, p, table, ln_torque_grid, speed_bp_rpm, torque_bp_nm, zone_lock, e_mid, r_mid, k3
-    )
-    for i in range(N_STATE):
-        tmp[i] = s[i] + h * k3[i]
-    g4 = rhs_phase(
-        tmp,
-        phase + h,
-        fraction0 + dfraction,
-        p,
-        table,
-        ln_torque_grid,
-        speed_bp_rpm,
-        torque_bp_nm,
-        zone_lock,
-        e1,
-        r1,
-        k4,
-    )
-    sixth = h / 6.0
-    for i in range(N_STATE):
-        s[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    # dt/dphase depends on phase only: the same stages are Simpson's rule for the elapsed time
-    return sixth * (g1 + 4.0 * g2 + g4)
-
-
-@njit(cache=True, nogil=True)
-def _deflection_rate_per_cycle(s, ds_dphase, phase, p):
-    """d(delta)/d(phase) from the coordinate derivatives per cycle ``ds_dphase`` (m per mesh cycle)."""
-    de = p[P_STE_AMPLITUDE] * TWO_PI * math.cos(TWO_PI * phase + p[P_STE_PHASE])
-    return (
-        (ds_dphase[S_X] + ds_dphase[S_Z_P] - ds_dphase[S_Z_G]) * p[P_COS_BETA_B]
-        + (ds_dphase[S_Y_P] - ds_dphase[S_Y_G]) * p[P_SIN_BETA_B]
-        - de
-    )
-
-
-@njit(cache=True, nogil=True)
-def _split_event_step(
-    s,
-    start,
-    phase,
-    h,
-    fraction0,
-    dfraction,
-    p,
-    table,
-    ln_torque_grid,
-    speed_bp_rpm,
-    torque_bp_nm,
-    zone0,
-    zone1,
-    delta0,
-    delta1,
-    k1,
-    k2,
-    k3,
-    k4,
-    tmp,
-):
-    """Redo a step whose contact zone changed as two zone-locked sub-steps split at the located event.
-
-    The step is first redone with the start zone's force law locked (its smooth extension past the
-    boundary), so that the Hermite interpolant of delta over it is accurate up to the crossing; if that
-    trajectory does not leave the zone after all, it is the step.  ``s`` holds the trial end state
-    (overwritten), ``start`` the step start.  Returns the time increment (s) and the mesh deflection at the
-    step end.
-    """
-    b = p[P_HALF_BACKLASH]
-    phase1 = phase + h
-    for i in range(N_STATE):
-        s[i] = start[i]
-    dt_locked = rk4_step(
-        s,
-        phase,
-        h,
-        fraction0,
-        dfraction,
-        p,
-        table,
-        ln_torque_grid,
-        speed_bp_rpm,
-        torque_bp_nm,
-        zone0,
-        k1,
-        k2,
-        k3,
-        k4,
-        tmp,
-    )
-    delta1 = mesh_deflection(s, phase1, p)
-    zone1 = contact_zone(delta1, b)
-    if zone1 == zone0 or not math.isfinite(delta1):
-        return dt_locked, delta1
-    # boundary crossed first, and the zone on its far side
-    if zone0 == 1:
-        level = b
-    elif zone0 == -1:
-        level = -b
-    else:
-        level = b if zone1 == 1 else -b
-    if zone0 == 0 or b == 0.0:
-        zone_after = zone1
-    else:
-        zone_after = 0
-    # Hermite data: delta and d(delta)/d(phase) at both ends (k1 holds the start derivative)
-    rate0 = _deflection_rate_per_cycle(start, k1, phase, p)
-    dt_dphase1 = 60.0 / (p[P_TEETH_P] * ramp_value(speed_bp_rpm, fraction0 + dfraction))
-    for i in range(5):
-        tmp[i] = s[i + 5] * dt_dphase1
-    rate1 = (
-        (tmp[S_X] + tmp[S_Z_P] - tmp[S_Z_G]) * p[P_COS_BETA_B]
-        + (tmp[S_Y_P] - tmp[S_Y_G]) * p[P_SIN_BETA_B]
-        - p[P_STE_AMPLITUDE] * TWO_PI * math.cos(TWO_PI * phase1 + p[P_STE_PHASE])
-    )
-    m0 = rate0 * h
-    m1 = rate1 * h
-    lo = 0.0
-    hi = 1.0
-    g_lo = delta0 - level
-    for _ in range(48):
-        th = 0.5 * (lo + hi)
-        th2 = th * th
-        th3 = th2 * th
-        value = (
-            (2.0 * th3 - 3.0 * th2 + 1.0) * delta0
-            + (th3 - 2.0 * th2 + th) * m0
-            + (-2.0 * th3 + 3.0 * th2) * delta1
-            + (th3 - th2) * m1
-            - level
-        )
-        if (value > 0.0) == (g_lo > 0.0):
-            lo = th
-            g_lo = value
-        else:
-            hi = th
-    theta = 0.5 * (lo + hi)
-    for i in range(N_STATE):
-        s[i] = start[i]
-    h_a = theta * h
-    dt_a = rk4_step(
-        s,
-        phase,
-        h_a,
-        fraction0,
-        theta * dfraction,
-        p,
-        table,
-        ln_torque_grid,
-        speed_bp_rpm,
-        torque_bp_nm,
-        zone0,
-        k1,
-        k2,
-        k3,
-        k4,
-        tmp,
-    )
-    dt_b = rk4_step(
-        s,
-        phase + h_a,
-        h - h_a,
-        fraction0 + theta * dfraction,
-        (1.0 - theta) * dfraction,
-        p,
-        table,
-        ln_torque_grid,
-        speed_bp_rpm,
-        torque_bp_nm,
-        zone_after,
-        k1,
-        k2,
-        k3,
-        k4,
-        tmp,
-    )
-    return dt_a + dt_b, mesh_deflection(s, phase1, p)
-
-
-@njit(cache=True, nogil=True)
-def rk4_step_events(
-    s,
-    phase,
-    h,
-    fraction0,
-    dfraction,
-    p,
-    table,
-    ln_torque_grid,
-    speed_bp_rpm,
-    torque_bp_nm,
-    k1,
-    k2,
-    k3,
-    k4,
-    tmp,
-    start,
-    delta0,
-    e0,
-    r0,
-    e_mid,
-    r_mid,
-    e1,
-    r1,
-):
-    """RK4 step that splits itself at a contact event (tooth separation, impact, flank change).
-
-    A trial step is taken; if the contact zone at its end differs from the zone at its start, the crossing
-    of the zone boundary (delta = +-b) is located on the cubic Hermite interpolant of delta over the step
-    (bisection), and the step is redone as two RK4 sub-steps, each with the force law of its own zone
-    locked.  The force law is then smooth inside every sub-step, which keeps RK4 accurate through impacts
-    (the jump of the mesh damping force at contact onset would otherwise cost it its order).
-    ``delta0`` is the mesh deflection at the step start and ``e0 .. r1`` the STE values of the stage phases
-    (:func:`ste_stage_values`); returns the time increment (s) and the mesh deflection at the step end.
-    ``start`` is a work array of N_STATE entries.
-    """
-    b = p[P_HALF_BACKLASH]
-    zone0 = contact_zone(delta0, b)
-    for i in range(N_STATE):
-        start[i] = s[i]
-    dt = rk4_step_ste(
-        s,
-        phase,
-        h,
-        fraction0,
-        dfraction,
-        p,
-        table,
-        ln_torque_grid,
-        speed_bp_rpm,
-        torque_bp_nm,
-        ZONE_AUTO,
-        e0,
-        r0,
-        e_mid,
-        r_mid,
-        e1,
-        r1,
-        k1,
-        k2,
-        k3,
-        k4,
-        tmp,
-    )
-    delta1 = (s[S_X] + s[S_Z_P] - s[S_Z_G]) * p[P_COS_BETA_B] + (s[S_Y_P] - s[S_Y_G]) * p[P_SIN_BETA_B] - e1
-    zone1 = contact_zone(delta1, b)
-    if zone1 == zone0 or not math.isfinite(delta1):
-        return dt, delta1
-    return _split_event_step(
-        s,
-        start,
-        phase,
-        h,
-        fraction0,
-        dfraction,
-        p,
-        table,
-        ln_torque_grid,
-        speed_bp_rpm,
-        torque_bp_nm,
-        zone0,
-        zone1,
-        delta0,
-        delta1,
-        k1,
-        k2,
-        k3,
-        k4,
-        tmp,
-    )
-
-
-@njit(cache=True, nogil=True)
 def _state_status(s, bound):
     total = 0.0
     for i in range(N_STATE):
@@ -627,7 +247,8 @@ def blend_torque_row(table, ln_torque_grid, torque_abs_nm, out_row):
 # stages need then come from index loads that do not depend on the state: the out-of-order core has them ready
 # before the dependency chain of the step needs them, and the flank is selected after delta (no lookup waits
 # for it).  Mass divisions become multiplications by dt/dphase / m, formed once per period at constant speed.
-# The sub-steps of a contact-event split are off the grid and keep the on-the-fly path (rk4_step).
+# The sub-steps of a contact-event split take the grid's values at the step ends and form their three inner
+# points on the fly (_split_event_step_grid).
 
 #: layout of the per-period stage constants ``period_values`` (float64 (N_PERIOD_VALUES,))
 PV_SPEED_CONSTANT = 0  # 1.0: the speed is constant over the period (the values below hold), 0.0: ramp
@@ -645,21 +266,36 @@ N_PERIOD_VALUES = 11
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _rhs_grid(s, e, e_rate, k_drive, k_coast, dt_dphase, q_p, q_g, q_e, force_x, p, ds):
+def _rhs_grid(s, e, e_rate, k_drive, k_coast, dt_dphase, q_p, q_g, q_e, force_x, p, zone_lock, ds):
     """:func:`rhs_phase` (``ZONE_AUTO``) with every phase- and ramp-dependent input given.
 
     :param e: STE (m); ``e_rate``: de/dt (m/s); ``k_drive``, ``k_coast``: both flanks' TVMS at the stage phase
         (N/m); ``dt_dphase``: s per mesh cycle; ``q_p, q_g, q_e``: ``dt_dphase`` over the masses; ``force_x``:
-        ``T / r_bp`` (N).  Same force law as :func:`rhs_phase`, the flank is selected after ``delta``.
+        ``T / r_bp`` (N); ``zone_lock``: as in :func:`rhs_phase` (a compile-time constant ``ZONE_AUTO`` in
+        the unsplit step, so that its branches fold away).  Same force law as :func:`rhs_phase`; under
+        ``ZONE_AUTO`` the flank is selected after ``delta``.
     """
     cb = p[P_COS_BETA_B]
     sb = p[P_SIN_BETA_B]
     b = p[P_HALF_BACKLASH]
     delta = (s[S_X] + s[S_Z_P] - s[S_Z_G]) * cb + (s[S_Y_P] - s[S_Y_G]) * sb - e
     delta_rate = (s[S_V_X] + s[S_V_Z_P] - s[S_V_Z_G]) * cb + (s[S_V_Y_P] - s[S_V_Y_G]) * sb - e_rate
-    f_delta = delta - min(max(delta, -b), b)
-    damping_share = 1.0 if f_delta != 0.0 else p[P_GAP_DAMPING]
-    k_mesh = k_coast if delta < 0.0 else k_drive
+    if zone_lock == ZONE_AUTO:
+        f_delta = delta - min(max(delta, -b), b)
+        damping_share = 1.0 if f_delta != 0.0 else p[P_GAP_DAMPING]
+        k_mesh = k_coast if delta < 0.0 else k_drive
+    elif zone_lock == 1:
+        f_delta = delta - b
+        damping_share = 1.0
+        k_mesh = k_drive
+    elif zone_lock == -1:
+        f_delta = delta + b
+        damping_share = 1.0
+        k_mesh = k_coast
+    else:
+        f_delta = 0.0
+        damping_share = p[P_GAP_DAMPING]
+        k_mesh = k_drive
     f_normal = k_mesh * f_delta + p[P_C_MESH] * delta_rate * damping_share
     f_axial = f_normal * sb
     f_loa = f_normal * cb
@@ -869,10 +505,10 @@ def tabulate_period_stages(
 
 
 @njit(cache=True, nogil=True, inline="always")
-def rk4_step_stages(s, h, stage, o0, p, k1, k2, k3, k4, tmp):
-    """One RK4 step of ``h`` mesh cycles with the force law of ``ZONE_AUTO``, in place on ``s``, the stage
-    inputs given as three consecutive blocks of ``stage`` from index ``o0`` (see ``SV_*``); returns the time
-    increment (s) (Simpson's rule on dt/dphase)."""
+def rk4_step_stages(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp):
+    """One RK4 step of ``h`` mesh cycles with the force law of ``zone_lock`` (see :func:`rhs_phase`), in place
+    on ``s``, the stage inputs given as three consecutive blocks of ``stage`` from index ``o0`` (see
+    ``SV_*``); returns the time increment (s) (Simpson's rule on dt/dphase)."""
     half = 0.5 * h
     _rhs_grid(
         s,
@@ -886,6 +522,7 @@ def rk4_step_stages(s, h, stage, o0, p, k1, k2, k3, k4, tmp):
         stage[o0 + SV_Q_E],
         stage[o0 + SV_FORCE_X],
         p,
+        zone_lock,
         k1,
     )
     for i in range(N_STATE):
@@ -903,6 +540,7 @@ def rk4_step_stages(s, h, stage, o0, p, k1, k2, k3, k4, tmp):
         stage[o + SV_Q_E],
         stage[o + SV_FORCE_X],
         p,
+        zone_lock,
         k2,
     )
     for i in range(N_STATE):
@@ -919,6 +557,7 @@ def rk4_step_stages(s, h, stage, o0, p, k1, k2, k3, k4, tmp):
         stage[o + SV_Q_E],
         stage[o + SV_FORCE_X],
         p,
+        zone_lock,
         k3,
     )
     for i in range(N_STATE):
@@ -936,6 +575,7 @@ def rk4_step_stages(s, h, stage, o0, p, k1, k2, k3, k4, tmp):
         stage[o + SV_Q_E],
         stage[o + SV_FORCE_X],
         p,
+        zone_lock,
         k4,
     )
     sixth = h / 6.0
@@ -944,6 +584,212 @@ def rk4_step_stages(s, h, stage, o0, p, k1, k2, k3, k4, tmp):
     return sixth * (
         stage[o0 + SV_DT_DPHASE] + 4.0 * stage[o0 + N_STAGE_VALUES + SV_DT_DPHASE] + stage[o + SV_DT_DPHASE]
     )
+
+
+#: stage blocks of an event split: step start, middle of sub-step a, the event, middle of sub-step b, step end
+N_SPLIT_BLOCKS = 5
+
+
+@njit(cache=True, nogil=True)
+def stage_work_length(n_steps):
+    """Length of the ``stage_work`` array of :func:`integrate_stretch_core` for ``n_steps`` steps per period:
+    the current step's 3 stage blocks, a ramped period's ``2 n_steps + 1`` and an event split's
+    ``N_SPLIT_BLOCKS``."""
+    return (2 * n_steps + 4 + N_SPLIT_BLOCKS) * N_STAGE_VALUES
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _stage_block_at(
+    out, o, phase, fraction, p, table, ln_torque_grid, speed_bp_rpm, torque_bp_nm, inv_masses
+):
+    """Stage inputs at an off-grid phase (an inner point of an event split), into block ``o`` of ``out``.
+
+    The arithmetic of :func:`rhs_phase`: the STE from its sinusoid, the speed and the torque from the ramps
+    at ``fraction``, both flanks' TVMS from ``table`` at the phase (one torque coordinate for both).
+    :param inv_masses: the ``period_values`` array (``PV_INV_M_*`` entries used).
+    """
+    angle = TWO_PI * phase + p[P_STE_PHASE]
+    amp = p[P_STE_AMPLITUDE]
+    f_mesh = p[P_TEETH_P] * ramp_value(speed_bp_rpm, fraction) / 60.0
+    dt_dphase = 1.0 / f_mesh
+    torque_nm = ramp_value(torque_bp_nm, fraction)
+    i0 = 0
+    ft = 0.0
+    if table.shape[0] > 1:
+        i0, ft = torque_coordinate(ln_torque_grid, abs(torque_nm))
+    k_drive, k_coast = _flank_pair(table, table.shape[1], i0, ft, phase)
+    out[o + SV_STE] = amp * math.sin(angle)
+    out[o + SV_STE_RATE] = amp * TWO_PI * math.cos(angle) * f_mesh
+    out[o + SV_K_DRIVE] = k_drive
+    out[o + SV_K_COAST] = k_coast
+    out[o + SV_DT_DPHASE] = dt_dphase
+    out[o + SV_Q_P] = dt_dphase * inv_masses[PV_INV_M_P]
+    out[o + SV_Q_G] = dt_dphase * inv_masses[PV_INV_M_G]
+    out[o + SV_Q_E] = dt_dphase * inv_masses[PV_INV_M_E]
+    out[o + SV_FORCE_X] = torque_nm / p[P_BASE_RADIUS_P]
+
+
+@njit(cache=True, nogil=True)
+def hermite_crossing(g0, g1, m0, m1):
+    """Fraction theta in [0, 1] where the cubic Hermite interpolant crosses zero, given a sign change.
+
+    The interpolant has the values ``g0`` at 0 and ``g1`` at 1 (opposite signs or zero) and the end slopes
+    ``m0``, ``m1`` (per unit theta).  Newton's method from the secant point, kept inside a shrinking sign
+    bracket (a bisection step whenever Newton would leave it), to a step below 1e-15: quadratic convergence,
+    typically 3-5 iterations, where plain bisection needs 48 for the same resolution.
+    """
+    c0 = g0
+    c1 = m0
+    c2 = 3.0 * (g1 - g0) - 2.0 * m0 - m1
+    c3 = 2.0 * (g0 - g1) + m0 + m1
+    lo = 0.0
+    hi = 1.0
+    positive_lo = g0 > 0.0
+    if g0 == g1:
+        return 0.5
+    theta = g0 / (g0 - g1)
+    if not (theta >= 0.0 and theta <= 1.0):
+        theta = 0.5
+    for _ in range(64):
+        g = ((c3 * theta + c2) * theta + c1) * theta + c0
+        if g == 0.0:
+            return theta
+        if (g > 0.0) == positive_lo:
+            lo = theta
+        else:
+            hi = theta
+        slope = (3.0 * c3 * theta + 2.0 * c2) * theta + c1
+        nxt = theta - g / slope
+        if not (nxt > lo and nxt < hi):  # also catches a zero slope (inf, nan)
+            nxt = 0.5 * (lo + hi)
+        if abs(nxt - theta) <= 1e-15 or hi - lo <= 1e-15:
+            return nxt
+        theta = nxt
+    return theta
+
+
+@njit(cache=True, nogil=True)
+def _split_event_step_grid(
+    s,
+    start,
+    h,
+    stage,
+    o0,
+    phase,
+    fraction0,
+    dfraction,
+    p,
+    split_table,
+    split_grid,
+    speed_bp_rpm,
+    torque_bp_nm,
+    period_values,
+    split_stage,
+    zone0,
+    delta0,
+    k1,
+    k2,
+    k3,
+    k4,
+    tmp,
+):
+    """Redo a grid step whose contact zone changed as two zone-locked sub-steps split at the located event.
+
+    The step is first redone on the grid's stage inputs with the start zone's force law locked (its smooth
+    extension past the boundary), so that the cubic Hermite interpolant of delta over it is accurate up to
+    the crossing; if that trajectory does not leave the zone after all, it is the step.  Otherwise the
+    crossing of the zone boundary is located on the interpolant (:func:`hermite_crossing`) and the step is
+    taken as two RK4 sub-steps, each with its own zone's force law locked.  Their stage inputs at the step's
+    ends are the grid's; the three inner points (the sub-steps' middles and the event) are formed on the fly
+    (:func:`_stage_block_at`) into ``split_stage`` (``N_SPLIT_BLOCKS`` blocks).  ``s`` holds the trial end
+    state (overwritten), ``start`` the step start.  Returns the time increment (s) and the mesh deflection
+    at the step end.
+    """
+    b = p[P_HALF_BACKLASH]
+    cb = p[P_COS_BETA_B]
+    sb = p[P_SIN_BETA_B]
+    o2 = o0 + 2 * N_STAGE_VALUES
+    e1 = stage[o2 + SV_STE]
+    for i in range(N_STATE):
+        s[i] = start[i]
+    dt_locked = rk4_step_stages(s, h, stage, o0, p, zone0, k1, k2, k3, k4, tmp)
+    delta1 = (s[S_X] + s[S_Z_P] - s[S_Z_G]) * cb + (s[S_Y_P] - s[S_Y_G]) * sb - e1
+    zone1 = contact_zone(delta1, b)
+    if zone1 == zone0 or not math.isfinite(delta1):
+        return dt_locked, delta1
+    # boundary crossed first, and the zone on its far side
+    if zone0 == 1:
+        level = b
+    elif zone0 == -1:
+        level = -b
+    else:
+        level = b if zone1 == 1 else -b
+    if zone0 == 0 or b == 0.0:
+        zone_after = zone1
+    else:
+        zone_after = 0
+    # Hermite data: delta and d(delta)/d(phase) at both ends (k1 holds the start derivative per cycle; the
+    # STE rate per cycle is de/dt x dt/dphase)
+    rate0 = (
+        (k1[S_X] + k1[S_Z_P] - k1[S_Z_G]) * cb
+        + (k1[S_Y_P] - k1[S_Y_G]) * sb
+        - stage[o0 + SV_STE_RATE] * stage[o0 + SV_DT_DPHASE]
+    )
+    dt_dphase1 = stage[o2 + SV_DT_DPHASE]
+    rate1 = (
+        (s[S_V_X] + s[S_V_Z_P] - s[S_V_Z_G]) * cb * dt_dphase1
+        + (s[S_V_Y_P] - s[S_V_Y_G]) * sb * dt_dphase1
+        - stage[o2 + SV_STE_RATE] * dt_dphase1
+    )
+    theta = hermite_crossing(delta0 - level, delta1 - level, rate0 * h, rate1 * h)
+    h_a = theta * h
+    h_b = h - h_a
+    # stage blocks: start and end from the grid, the inner three on the fly
+    for i in range(N_STAGE_VALUES):
+        split_stage[i] = stage[o0 + i]
+        split_stage[4 * N_STAGE_VALUES + i] = stage[o2 + i]
+    _stage_block_at(
+        split_stage,
+        N_STAGE_VALUES,
+        phase + 0.5 * h_a,
+        fraction0 + 0.5 * theta * dfraction,
+        p,
+        split_table,
+        split_grid,
+        speed_bp_rpm,
+        torque_bp_nm,
+        period_values,
+    )
+    _stage_block_at(
+        split_stage,
+        2 * N_STAGE_VALUES,
+        phase + h_a,
+        fraction0 + theta * dfraction,
+        p,
+        split_table,
+        split_grid,
+        speed_bp_rpm,
+        torque_bp_nm,
+        period_values,
+    )
+    _stage_block_at(
+        split_stage,
+        3 * N_STAGE_VALUES,
+        phase + h_a + 0.5 * h_b,
+        fraction0 + (theta + 0.5 * (1.0 - theta)) * dfraction,
+        p,
+        split_table,
+        split_grid,
+        speed_bp_rpm,
+        torque_bp_nm,
+        period_values,
+    )
+    for i in range(N_STATE):
+        s[i] = start[i]
+    dt_a = rk4_step_stages(s, h_a, split_stage, 0, p, zone0, k1, k2, k3, k4, tmp)
+    dt_b = rk4_step_stages(s, h_b, split_stage, 2 * N_STAGE_VALUES, p, zone_after, k1, k2, k3, k4, tmp)
+    delta_end = (s[S_X] + s[S_Z_P] - s[S_Z_G]) * cb + (s[S_Y_P] - s[S_Y_G]) * sb - e1
+    return dt_a + dt_b, delta_end
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -960,6 +806,8 @@ def rk4_step_grid_events(
     split_grid,
     speed_bp_rpm,
     torque_bp_nm,
+    period_values,
+    split_stage,
     k1,
     k2,
     k3,
@@ -968,14 +816,15 @@ def rk4_step_grid_events(
     start,
     delta0,
 ):
-    """:func:`rk4_step_events` with the stage inputs given (from ``stage[o0]``): the trial step by
-    :func:`rk4_step_stages`; a step whose contact zone changed is redone by :func:`_split_event_step` (off the
-    grid, on the fly, reading ``split_table``).  Returns the time increment (s) and the end deflection."""
+    """RK4 step split at a contact event, on the grid's stage inputs (from ``stage[o0]``): the trial step by
+    :func:`rk4_step_stages`; a step whose contact zone changed is redone by :func:`_split_event_step_grid`
+    (the grid's stage inputs at the step ends, the inner points on the fly from ``split_table``).  Returns
+    the time increment (s) and the end deflection."""
     b = p[P_HALF_BACKLASH]
     zone0 = contact_zone(delta0, b)
     for i in range(N_STATE):
         start[i] = s[i]
-    dt = rk4_step_stages(s, h, stage, o0, p, k1, k2, k3, k4, tmp)
+    dt = rk4_step_stages(s, h, stage, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
     delta1 = (
         (s[S_X] + s[S_Z_P] - s[S_Z_G]) * p[P_COS_BETA_B]
         + (s[S_Y_P] - s[S_Y_G]) * p[P_SIN_BETA_B]
@@ -984,11 +833,13 @@ def rk4_step_grid_events(
     zone1 = contact_zone(delta1, b)
     if zone1 == zone0 or not math.isfinite(delta1):
         return dt, delta1
-    return _split_event_step(
+    return _split_event_step_grid(
         s,
         start,
-        phase,
         h,
+        stage,
+        o0,
+        phase,
         fraction0,
         dfraction,
         p,
@@ -996,10 +847,10 @@ def rk4_step_grid_events(
         split_grid,
         speed_bp_rpm,
         torque_bp_nm,
+        period_values,
+        split_stage,
         zone0,
-        zone1,
         delta0,
-        delta1,
         k1,
         k2,
         k3,
@@ -1103,8 +954,9 @@ def integrate_stretch_core(
     :param grid_ste: work array (2, >= 2 n_steps): STE and its rate on the half-step grid (once per stretch).
     :param grid_k: work array (2, >= 2 n_steps): drive/coast TVMS on the half-step grid (per constant torque).
     :param period_values: work array (N_PERIOD_VALUES,): per-period speed and torque constants.
-    :param stage_work: work array ((2 n_steps + 4) N_STAGE_VALUES,): the stage inputs of the current step
-        (first 3 blocks) and those of a ramped period at every half-step point (the rest).
+    :param stage_work: work array (>= :func:`stage_work_length` (n_steps),): the stage inputs of the current
+        step (first 3 blocks), those of a ramped period at every half-step point (the next 2 n_steps + 1)
+        and those of an event split (the last ``N_SPLIT_BLOCKS``).
     :param twin_start: work array (N_STATE,): the twin's state at the start of a step.
     """
     for i in range(N_STAT):
@@ -1147,7 +999,8 @@ def integrate_stretch_core(
             split_grid = row_grid
     tabulate_ste_grid(phase0, n_steps, p, grid_ste)
     stage = stage_work[: 3 * N_STAGE_VALUES]
-    period_stage = stage_work[3 * N_STAGE_VALUES :]
+    period_stage = stage_work[3 * N_STAGE_VALUES : (2 * n_steps + 4) * N_STAGE_VALUES]
+    split_stage = stage_work[(2 * n_steps + 4) * N_STAGE_VALUES : stage_work_length(n_steps)]
     period_values[PV_INV_M_P] = 1.0 / p[P_MASS_P]
     period_values[PV_INV_M_G] = 1.0 / p[P_MASS_G]
     period_values[PV_INV_M_E] = 1.0 / p[P_MASS_E]
@@ -1213,6 +1066,7 @@ def integrate_stretch_core(
             )
             stage_src = period_stage
         twin_on = recording and lyapunov
+        zone_changed = False
         j = 0
         while j < n_steps:
             # unsplit steps: this loop makes no call (a call in the loop would cost the step loop about
@@ -1227,7 +1081,7 @@ def integrate_stretch_core(
                 zone0 = contact_zone(delta_now, b)
                 for i in range(N_STATE):
                     start[i] = state[i]
-                dt = rk4_step_stages(state, h, stage_src, o0, p, k1, k2, k3, k4, tmp)
+                dt = rk4_step_stages(state, h, stage_src, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
                 delta1 = (
                     (state[S_X] + state[S_Z_P] - state[S_Z_G]) * p[P_COS_BETA_B]
                     + (state[S_Y_P] - state[S_Y_G]) * p[P_SIN_BETA_B]
@@ -1236,15 +1090,14 @@ def integrate_stretch_core(
                 total = 0.0
                 for i in range(N_STATE):
                     total += state[i]
-                undo = (contact_zone(delta1, b) != zone0 and math.isfinite(delta1)) or not (
-                    math.isfinite(total) and abs(state[S_X]) <= bound
-                )
+                zone_changed = contact_zone(delta1, b) != zone0 and math.isfinite(delta1)
+                undo = zone_changed or not (math.isfinite(total) and abs(state[S_X]) <= bound)
                 delta1_twin = 0.0
                 if twin_on and not undo:
                     zone0_twin = contact_zone(delta_twin, b)
                     for i in range(N_STATE):
                         twin_start[i] = twin[i]
-                    rk4_step_stages(twin, h, stage_src, o0, p, k1, k2, k3, k4, tmp)
+                    rk4_step_stages(twin, h, stage_src, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
                     delta1_twin = (
                         (twin[S_X] + twin[S_Z_P] - twin[S_Z_G]) * p[P_COS_BETA_B]
                         + (twin[S_Y_P] - twin[S_Y_G]) * p[P_SIN_BETA_B]
@@ -1293,27 +1146,57 @@ def integrate_stretch_core(
                 o0 = 0
             else:
                 o0 = 2 * j * N_STAGE_VALUES
-            dt, delta_now = rk4_step_grid_events(
-                state,
-                h,
-                stage_src,
-                o0,
-                phase,
-                fraction,
-                inv_span,
-                p,
-                split_tab,
-                split_grid,
-                speed_bp_rpm,
-                torque_bp_nm,
-                k1,
-                k2,
-                k3,
-                k4,
-                tmp,
-                start,
-                delta_now,
-            )
+            if zone_changed:
+                # the undone trial step left the zone (``start`` still holds the step start): split it
+                # (what rk4_step_grid_events would do after repeating the same trial step)
+                dt, delta_now = _split_event_step_grid(
+                    state,
+                    start,
+                    h,
+                    stage_src,
+                    o0,
+                    phase,
+                    fraction,
+                    inv_span,
+                    p,
+                    split_tab,
+                    split_grid,
+                    speed_bp_rpm,
+                    torque_bp_nm,
+                    period_values,
+                    split_stage,
+                    contact_zone(delta_now, b),
+                    delta_now,
+                    k1,
+                    k2,
+                    k3,
+                    k4,
+                    tmp,
+                )
+            else:
+                dt, delta_now = rk4_step_grid_events(
+                    state,
+                    h,
+                    stage_src,
+                    o0,
+                    phase,
+                    fraction,
+                    inv_span,
+                    p,
+                    split_tab,
+                    split_grid,
+                    speed_bp_rpm,
+                    torque_bp_nm,
+                    period_values,
+                    split_stage,
+                    k1,
+                    k2,
+                    k3,
+                    k4,
+                    tmp,
+                    start,
+                    delta_now,
+                )
             if recording and lyapunov:
                 _, delta_twin = rk4_step_grid_events(
                     twin,
@@ -1328,6 +1211,8 @@ def integrate_stretch_core(
                     split_grid,
                     speed_bp_rpm,
                     torque_bp_nm,
+                    period_values,
+                    split_stage,
                     k1,
                     k2,
                     k3,
@@ -1442,7 +1327,7 @@ def integrate_stretch(
     grid_ste = np.empty((2, 2 * n_steps))
     grid_k = np.empty((2, 2 * n_steps))
     period_values = np.zeros(N_PERIOD_VALUES)
-    stage_work = np.zeros((2 * n_steps + 4) * N_STAGE_VALUES)
+    stage_work = np.zeros(stage_work_length(n_steps))
     twin_start = np.empty(N_STATE)
     status = integrate_stretch_core(
         state,
@@ -1552,7 +1437,7 @@ def sweep_branches(
         start = vectors[pad + 7 * N_STATE : pad + 8 * N_STATE]
         twin_start = vectors[pad + 8 * N_STATE : pad + 9 * N_STATE]
         period_values = vectors[pad + 9 * N_STATE : pad + 9 * N_STATE + N_PERIOD_VALUES]
-        stage_block = np.empty(2 * pad + (2 * n_steps_max + 4) * N_STAGE_VALUES)
+        stage_block = np.empty(2 * pad + stage_work_length(n_steps_max))
         stage_work = stage_block[pad : stage_block.shape[0] - pad]
         row_table = np.empty((1, table.shape[1]))
         row_grid = np.zeros(1)
