@@ -346,6 +346,38 @@ def tabulate_ste_grid(phase0, n_steps, p, grid_ste):
         grid_ste[1, m] = amp_rate * math.cos(angle)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _flank_pair(table, n_phase, i0, ft, phase):
+    """Drive and coast TVMS at ``phase`` from table rows ``i0``, ``i0 + 1`` blended by ``ft`` (the arithmetic
+    of :func:`mesh_stiffness_interp`, the torque coordinate found once for both flanks)."""
+    out = 0.0
+    coast_value = 0.0
+    for flank in range(2):
+        q = -phase if flank == 1 else phase
+        q = q - math.floor(q)
+        xp = q * n_phase
+        j0 = int(xp)
+        if j0 >= n_phase:
+            j0 = n_phase - 1
+        fp = xp - j0
+        j1 = j0 + 1
+        if j1 >= n_phase:
+            j1 = 0
+        if table.shape[0] == 1:
+            k = table[0, j0] * (1.0 - fp) + table[0, j1] * fp
+        else:
+            k00 = table[i0, j0]
+            k01 = table[i0, j1]
+            k10 = table[i0 + 1, j0]
+            k11 = table[i0 + 1, j1]
+            k = (1.0 - ft) * ((1.0 - fp) * k00 + fp * k01) + ft * ((1.0 - fp) * k10 + fp * k11)
+        if flank == 0:
+            out = k
+        else:
+            coast_value = k
+    return out, coast_value
+
+
 @njit(cache=True, nogil=True)
 def tabulate_stiffness_grid(
     table, ln_torque_grid, torque_abs_nm, phase0, n_steps, row_table, row_grid, grid_k
@@ -353,20 +385,22 @@ def tabulate_stiffness_grid(
     """Both flanks' TVMS at |torque| on the half-step grid: ``grid_k[0, m]`` drive, ``grid_k[1, m]`` coast.
 
     The table row at the torque is blended once into ``row_table`` (1, n_phase) (``row_grid`` (1,)), then read
-    at each grid phase by :func:`mesh_stiffness_interp` (the same bilinear value as the full table).
+    at each grid phase by the one-row branch of :func:`_flank_pair` (the arithmetic of
+    :func:`mesh_stiffness_interp` on a one-row table, the same bilinear value as the full table; written out
+    here because the general lookup, with its torque search and ``math.log`` in the loop, is 6x slower).
     """
     tab = table
-    grid = ln_torque_grid
     if table.shape[0] > 1:
         blend_torque_row(table, ln_torque_grid, torque_abs_nm, row_table)
         row_grid[0] = 0.0
         tab = row_table
-        grid = row_grid
+    n_phase = tab.shape[1]
     half = 0.5 / n_steps
     for m in range(2 * n_steps):
         ph = phase0 + m * half
-        grid_k[0, m] = mesh_stiffness_interp(tab, grid, ph, torque_abs_nm, False)
-        grid_k[1, m] = mesh_stiffness_interp(tab, grid, ph, torque_abs_nm, True)
+        k_drive, k_coast = _flank_pair(tab, n_phase, 0, 0.0, ph)
+        grid_k[0, m] = k_drive
+        grid_k[1, m] = k_coast
 
 
 #: layout of the stage inputs ``stage`` (float64 (3 * N_STAGE_VALUES,)): three blocks, for the step start,
@@ -417,38 +451,6 @@ def stage_inputs_constant(stage, j, n_steps, f_mesh, grid_ste, grid_k):
     stage[o + SV_STE_RATE] = grid_ste[1, m2] * f_mesh
     stage[o + SV_K_DRIVE] = grid_k[0, m2]
     stage[o + SV_K_COAST] = grid_k[1, m2]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _flank_pair(table, n_phase, i0, ft, phase):
-    """Drive and coast TVMS at ``phase`` from table rows ``i0``, ``i0 + 1`` blended by ``ft`` (the arithmetic
-    of :func:`mesh_stiffness_interp`, the torque coordinate found once for both flanks)."""
-    out = 0.0
-    coast_value = 0.0
-    for flank in range(2):
-        q = -phase if flank == 1 else phase
-        q = q - math.floor(q)
-        xp = q * n_phase
-        j0 = int(xp)
-        if j0 >= n_phase:
-            j0 = n_phase - 1
-        fp = xp - j0
-        j1 = j0 + 1
-        if j1 >= n_phase:
-            j1 = 0
-        if table.shape[0] == 1:
-            k = table[0, j0] * (1.0 - fp) + table[0, j1] * fp
-        else:
-            k00 = table[i0, j0]
-            k01 = table[i0, j1]
-            k10 = table[i0 + 1, j0]
-            k11 = table[i0 + 1, j1]
-            k = (1.0 - ft) * ((1.0 - fp) * k00 + fp * k01) + ft * ((1.0 - fp) * k10 + fp * k11)
-        if flank == 0:
-            out = k
-        else:
-            coast_value = k
-    return out, coast_value
 
 
 @njit(cache=True, nogil=True)
