@@ -5,8 +5,9 @@ Run ``python -m benchmarks.bench_env [--quick]``.  Measures:
 * env steps per second at default settings: ``gymnasium.make("ECVTGear-v0")``, seeded random actions,
   after a warm-up, resetting at episode end (each step is one second of the drive cycle);
 * SB3 PPO training with the repository's hyperparameters (``agents/hyperparams/ppo.yml``, through
-  :func:`agents.train.train`, DummyVecEnv) for a few thousand timesteps: frames per second, and the share of
-  the training wall time spent inside the environment.  The time inside is measured by wrapping
+  :func:`agents.train.train`, DummyVecEnv) for four rollouts: frames per second, and the share of the
+  training loop's wall time (``PPO.learn``: what a long run consists of; the one-time set-up of envs, model
+  and callbacks is reported apart) spent inside the environment.  The time inside is measured by wrapping
   ``ECVTGearEnv.step``/``reset`` (the environment itself) and ``DummyVecEnv.step_wait``/``reset`` (the
   environment plus the gymnasium and Monitor wrappers) with counters for the duration of the run.
 """
@@ -28,8 +29,14 @@ from ._common import Measure, load_average, print_table, quick_parser
 SECTION = "env"
 
 
-def env_steps_per_second(n_steps: int, warmup: int = 20, seed: int = 0) -> tuple[float, int]:
-    """Steps per second of the default env under seeded random actions; returns (rate, episodes reset)."""
+def env_steps_per_second(n_steps: int, warmup: int = 20, seed: int = 0) -> dict[str, float]:
+    """Steps per second of the default env under seeded random actions, and the gear kernel's part of it.
+
+    Returns the rate, the episodes reset, the wall time inside the compiled gear-window kernel
+    (``integrate_stretch``, wrapped with a counter) and the RK4 steps it took, both per env step.
+    """
+    from ecvt_gym.envs import ecvt_gear
+
     env = gymnasium.make("ECVTGear-v0")
     env.reset(seed=seed)
     env.action_space.seed(seed)
@@ -37,16 +44,37 @@ def env_steps_per_second(n_steps: int, warmup: int = 20, seed: int = 0) -> tuple
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         if term or trunc:
             env.reset()
+    kernels = ecvt_gear._gear_kernels
+    original = kernels.integrate_stretch
+    kernel = {"s": 0.0, "rk4": 0}
+
+    def timed(*args):
+        t = time.perf_counter()
+        status = original(*args)
+        kernel["s"] += time.perf_counter() - t
+        kernel["rk4"] += (args[3] + args[4]) * args[5]  # (n_transient + n_record) * steps per period
+        return status
+
     resets = 0
-    t0 = time.perf_counter()
-    for _ in range(n_steps):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        if term or trunc:
-            env.reset()
-            resets += 1
-    rate = n_steps / (time.perf_counter() - t0)
+    kernels.integrate_stretch = timed
+    try:
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            _, _, term, trunc, _ = env.step(env.action_space.sample())
+            if term or trunc:
+                env.reset()
+                resets += 1
+        wall = time.perf_counter() - t0
+    finally:
+        kernels.integrate_stretch = original
     env.close()
-    return rate, resets
+    return {
+        "rate": n_steps / wall,
+        "resets": resets,
+        "step_us": wall / n_steps * 1e6,
+        "kernel_us": kernel["s"] / n_steps * 1e6,
+        "rk4_per_step": kernel["rk4"] / n_steps,
+    }
 
 
 class _Timer:
@@ -84,45 +112,53 @@ def _timed_methods(targets: list[tuple[type, str, _Timer]]) -> Iterator[None]:
 def ppo_training_profile(n_timesteps: int) -> dict[str, float]:
     """Train PPO with the repository's hyperparameters; fps and time inside the environment.
 
+    Times the whole :func:`agents.train.train` call (set-up of the envs, the model and the callbacks, and the
+    final save included) and, inside it, ``PPO.learn`` (the training loop: rollouts and updates, which is
+    what a long run consists of), ``collect_rollouts`` and ``PPO.train`` (the gradient updates).
     :param n_timesteps: total timesteps (all envs together); keep it below the eval and checkpoint
-        frequencies of the YAML (10000) so that only training is timed.
+        frequencies of the YAML (20000) so that only training is timed.
     """
+    from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from agents.train import load_hyperparams, train
 
     hp = load_hyperparams()
-    env_timer = _Timer()
-    vec_timer = _Timer()
+    timers = {name: _Timer() for name in ("env", "vec_env", "learn", "rollouts", "updates")}
     targets = [
-        (ECVTGearEnv, "step", env_timer),
-        (ECVTGearEnv, "reset", env_timer),
-        (DummyVecEnv, "step_wait", vec_timer),
-        (DummyVecEnv, "reset", vec_timer),
+        (ECVTGearEnv, "step", timers["env"]),
+        (ECVTGearEnv, "reset", timers["env"]),
+        (DummyVecEnv, "step_wait", timers["vec_env"]),
+        (DummyVecEnv, "reset", timers["vec_env"]),
+        (PPO, "learn", timers["learn"]),
+        (PPO, "collect_rollouts", timers["rollouts"]),
+        (PPO, "train", timers["updates"]),
     ]
     with tempfile.TemporaryDirectory(prefix="ecvt_bench_ppo_") as log_dir, _timed_methods(targets):
         t0 = time.perf_counter()
         train(n_timesteps=n_timesteps, log_dir=log_dir, progress_bar=False, verbose=0, command="benchmark")
         wall = time.perf_counter() - t0
-    return {
-        "wall_s": wall,
-        "fps": n_timesteps / wall,
-        "env_s": env_timer.seconds,
-        "vec_env_s": vec_timer.seconds,
-        "env_calls": env_timer.calls,
-        "n_envs": hp["n_envs"],
-        "n_steps": hp["n_steps"],
-        "n_epochs": hp["n_epochs"],
-        "batch_size": hp["batch_size"],
-    }
+    out = {f"{name}_s": timer.seconds for name, timer in timers.items()}
+    out.update(
+        wall_s=wall,
+        fps=n_timesteps / out["learn_s"],
+        env_calls=timers["env"].calls,
+        n_envs=hp["n_envs"],
+        n_steps=hp["n_steps"],
+        n_epochs=hp["n_epochs"],
+        batch_size=hp["batch_size"],
+    )
+    return out
 
 
 def run(quick: bool = False) -> list[Measure]:
-    """All env measures (``quick``: fewer env steps, one PPO rollout)."""
+    """All env measures (``quick``: fewer env steps, fewer PPO rollouts)."""
     out: list[Measure] = []
     n_env_steps = 100 if quick else 2000
     load = load_average()[0]
-    rate, resets = env_steps_per_second(n_env_steps)
+    # best of three runs of the same seeded sequence (the least disturbed: the machine may be shared)
+    env = max((env_steps_per_second(n_env_steps) for _ in range(1 if quick else 3)), key=lambda r: r["rate"])
+    rate = env["rate"]
     out.append(
         Measure(
             SECTION,
@@ -130,26 +166,39 @@ def run(quick: bool = False) -> list[Measure]:
             rate,
             "steps/s",
             note=(
-                f"gymnasium.make('ECVTGear-v0'), seeded random actions, {n_env_steps} steps after 20 warm-up "
-                f"steps ({resets} episode resets included); {rate:.0f}x faster than real time (a step is 1 s "
-                f"of the cycle); load average {load:.2f}"
+                f"gymnasium.make('ECVTGear-v0'), seeded random actions, best of 3 runs of {n_env_steps} "
+                f"steps after 20 warm-up steps ({env['resets']} episode resets included); {rate:.0f}x "
+                f"faster than real time (a step is 1 s of the cycle); {env['step_us']:.0f} us per step, "
+                f"of which {env['kernel_us']:.0f} us in the compiled gear window "
+                f"({env['rk4_per_step']:.0f} RK4 steps per env step on average, "
+                f"{env['kernel_us'] / max(env['rk4_per_step'], 1.0) * 1e3:.0f} ns each with its tabulation); "
+                f"load average {load:.2f}"
             ),
         )
     )
-    n_ppo = 1024 if quick else 4096
+    n_ppo = 2048 if quick else 8192
     load = load_average()[0]
     prof = ppo_training_profile(n_ppo)
-    share = prof["env_s"] / prof["wall_s"]
-    share_vec = prof["vec_env_s"] / prof["wall_s"]
+    learn = prof["learn_s"]
+    share = prof["env_s"] / learn
+    share_vec = prof["vec_env_s"] / learn
+    share_end_to_end = prof["env_s"] / prof["wall_s"]
+    env_us = prof["env_s"] / n_ppo * 1e6
+    ppo_us = (learn - prof["vec_env_s"]) / n_ppo * 1e6  # PPO's own work per frame (rollout side + updates)
+    rollout_us = (prof["rollouts_s"] - prof["vec_env_s"]) / n_ppo * 1e6
+    update_us = prof["updates_s"] / n_ppo * 1e6
+    wrappers_us = (prof["vec_env_s"] - prof["env_s"]) / n_ppo * 1e6
     why = ""
     if share >= 0.25:
-        update_s = prof["wall_s"] - prof["vec_env_s"]
-        per_call_us = prof["env_s"] / prof["env_calls"] * 1e6
-        per_frame_us = update_s / n_ppo * 1e6
+        budget_us = (ppo_us + wrappers_us) / 3.0
         why = (
-            f" Missed by {100.0 * share - 25.0:.1f} points: {per_call_us:.0f} us per env call against "
-            f"{per_frame_us:.0f} us of PPO work (rollout bookkeeping, policy forward passes, updates) per "
-            "frame; see docs/performance.md."
+            f" Missed by {100.0 * share - 25.0:.1f} points: the env costs {env_us:.0f} us per frame, "
+            f"PPO's own work {ppo_us:.0f} us ({rollout_us:.0f} us of rollout bookkeeping and policy forward "
+            f"passes, {update_us:.0f} us of gradient updates) and the wrappers {wrappers_us:.0f} us, so a "
+            f"quarter would need the env at {budget_us:.0f} us per frame, less than the "
+            f"{env['kernel_us']:.0f} us its gear window takes at the physics' default resolution "
+            f"({env['rk4_per_step']:.0f} RK4 steps per step, each near the latency limit); see "
+            "docs/performance.md."
         )
     out.append(
         Measure(
@@ -160,7 +209,9 @@ def run(quick: bool = False) -> list[Measure]:
             note=(
                 f"agents.train.train with agents/hyperparams/ppo.yml (n_envs {prof['n_envs']}, n_steps "
                 f"{prof['n_steps']}, n_epochs {prof['n_epochs']}, batch {prof['batch_size']}, DummyVecEnv, "
-                f"1 torch thread), {n_ppo} timesteps in {prof['wall_s']:.1f} s; load average {load:.2f}"
+                f"1 torch thread): {n_ppo} timesteps in {learn:.2f} s of PPO.learn (the training loop); "
+                f"the whole train() call, set-up and final save included, {prof['wall_s']:.1f} s; "
+                f"load average {load:.2f}"
             ),
         )
     )
@@ -174,8 +225,10 @@ def run(quick: bool = False) -> list[Measure]:
             met=share < 0.25,
             note=(
                 f"{prof['env_s']:.2f} s in ECVTGearEnv.step/reset ({prof['env_calls']} calls) of "
-                f"{prof['wall_s']:.1f} s; with the gymnasium/Monitor wrappers and DummyVecEnv "
-                f"{100.0 * share_vec:.1f} %.{why}"
+                f"{learn:.2f} s of PPO.learn; with the gymnasium/Monitor wrappers and DummyVecEnv "
+                f"{100.0 * share_vec:.1f} %; "
+                f"of the whole train() call, set-up included (how earlier runs measured it), "
+                f"{100.0 * share_end_to_end:.1f} %.{why}"
             ),
         )
     )
