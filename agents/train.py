@@ -3,7 +3,8 @@
 Command line::
 
     python -m agents.train --config agents/hyperparams/ppo.yml --seed 0 [--n-timesteps N] [--n-envs K]
-        [--log-dir runs/] [--vec-env dummy|subproc] [--export agents/models/ppo_ecvt] [--resume RUN_DIR]
+        [--log-dir runs/] [--vec-env batched|dummy|subproc] [--export agents/models/ppo_ecvt]
+        [--resume RUN_DIR]
 
 (or ``ecvt-gym train`` with the same options).  A run directory holds::
 
@@ -60,6 +61,8 @@ __all__ = [
 ]
 
 ENV_ID = "ECVTGear-v0"
+#: vector env classes of the training env (``batched``: agents.vec_env.BatchedVecEnv)
+VEC_ENVS = ("batched", "dummy", "subproc")
 DEFAULT_CONFIG = Path(__file__).with_name("hyperparams") / "ppo.yml"
 
 # keys of a hyperparameter block: the PPO constructor arguments we pass through, and our own ones
@@ -385,7 +388,9 @@ def _vec_env(
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    cls = SubprocVecEnv if vec_env == "subproc" else DummyVecEnv
+    from agents.vec_env import BatchedVecEnv
+
+    cls = {"subproc": SubprocVecEnv, "dummy": DummyVecEnv, "batched": BatchedVecEnv}[vec_env]
     vec_kwargs = {"start_method": "spawn"} if vec_env == "subproc" else {}
     monitor = None if monitor_dir is None else str(monitor_dir)
     if not variants:
@@ -494,7 +499,7 @@ def train(
     n_envs: int | None = None,
     log_dir: str | Path = "runs",
     resume: str | Path | None = None,
-    vec_env: str = "dummy",
+    vec_env: str = "batched",
     env_id: str = ENV_ID,
     export: str | Path | None = None,
     progress_bar: bool = True,
@@ -513,7 +518,9 @@ def train(
     :param log_dir: parent folder of new run directories.
     :param resume: a run directory to continue from its last checkpoint (model, VecNormalize statistics and
         timestep counter; ``reset_num_timesteps=False`` keeps the TensorBoard curves continuous).
-    :param vec_env: ``"dummy"`` (one process) or ``"subproc"`` (one process per env).
+    :param vec_env: ``"batched"`` (one process; the envs' gear windows integrated together on all cores,
+        :class:`agents.vec_env.BatchedVecEnv`: the results of ``"dummy"``, bit for bit, faster), ``"dummy"``
+        (SB3's ``DummyVecEnv``: one env after the other) or ``"subproc"`` (one process per env).
     :param env_id: environment id and YAML key.
     :param export: optional base path: copy the final model to ``BASE.zip``, ``BASE_vecnormalize.pkl``,
         ``BASE.json``.
@@ -534,7 +541,7 @@ def train(
         ) from None
 
     seed = check_int_range("seed", seed, 0, 2**31 - 10_001)
-    vec_env = str(check_choice("vec_env", vec_env, ("dummy", "subproc")))
+    vec_env = str(check_choice("vec_env", vec_env, VEC_ENVS))
     torch_threads = check_int_range("torch_threads", torch_threads, 1, 256)
     verbose = check_int_range("verbose", verbose, 0, 2)
     if command is None:
@@ -762,7 +769,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("--n-timesteps", type=int, default=None, help="total timesteps (overrides the file)")
     parser.add_argument("--n-envs", type=int, default=None, help="parallel envs (overrides the file)")
     parser.add_argument("--log-dir", default="runs", help="parent folder of run directories")
-    parser.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy", help="vector env class")
+    parser.add_argument(
+        "--vec-env",
+        choices=VEC_ENVS,
+        default="batched",
+        help="vector env class: batched (gear windows of all envs on all cores), dummy, subproc",
+    )
     parser.add_argument(
         "--resume", default=None, metavar="RUN_DIR", help="continue a run from its last checkpoint"
     )

@@ -78,11 +78,13 @@ def env_steps_per_second(n_steps: int, warmup: int = 20, seed: int = 0) -> dict[
 
 
 class _Timer:
-    """Accumulated wall time and call count of the wrapped methods."""
+    """Accumulated wall time and call count of the wrapped methods (outermost calls only: a wrapped method
+    called from inside another one of the same timer is not counted twice)."""
 
     def __init__(self) -> None:
         self.seconds = 0.0
         self.calls = 0
+        self.depth = 0
 
 
 @contextlib.contextmanager
@@ -94,12 +96,16 @@ def _timed_methods(targets: list[tuple[type, str, _Timer]]) -> Iterator[None]:
         saved.append((cls, name, original))
 
         def wrapped(self, *args, _original=original, _timer=timer, **kwargs):
+            if _timer.depth:
+                return _original(self, *args, **kwargs)
+            _timer.depth += 1
             t0 = time.perf_counter()
             try:
                 return _original(self, *args, **kwargs)
             finally:
                 _timer.seconds += time.perf_counter() - t0
                 _timer.calls += 1
+                _timer.depth -= 1
 
         setattr(cls, name, wrapped)
     try:
@@ -109,26 +115,34 @@ def _timed_methods(targets: list[tuple[type, str, _Timer]]) -> Iterator[None]:
             setattr(cls, name, original)
 
 
-def ppo_training_profile(n_timesteps: int) -> dict[str, float]:
+def ppo_training_profile(n_timesteps: int, vec_env: str = "batched") -> dict[str, float]:
     """Train PPO with the repository's hyperparameters; fps and time inside the environment.
 
     Times the whole :func:`agents.train.train` call (set-up of the envs, the model and the callbacks, and the
     final save included) and, inside it, ``PPO.learn`` (the training loop: rollouts and updates, which is
     what a long run consists of), ``collect_rollouts`` and ``PPO.train`` (the gradient updates).
+    ``env_s`` is the time in the environment's own methods (``step``, ``step_begin``, ``reset``; with the
+    batched vector env the gear windows run outside them, in the vector env), ``vec_env_s`` the time in the
+    vector env's ``step_wait``/``reset``: everything on the env side (env, gymnasium and Monitor wrappers,
+    the batched windows, the copies of the info dicts).
     :param n_timesteps: total timesteps (all envs together); keep it below the eval and checkpoint
         frequencies of the YAML (20000) so that only training is timed.
+    :param vec_env: ``agents.train.train``'s ``vec_env`` (``"batched"``: its default; ``"dummy"``).
     """
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from agents.train import load_hyperparams, train
+    from agents.vec_env import BatchedVecEnv
 
     hp = load_hyperparams()
     timers = {name: _Timer() for name in ("env", "vec_env", "learn", "rollouts", "updates")}
     targets = [
         (ECVTGearEnv, "step", timers["env"]),
+        (ECVTGearEnv, "step_begin", timers["env"]),
         (ECVTGearEnv, "reset", timers["env"]),
         (DummyVecEnv, "step_wait", timers["vec_env"]),
+        (BatchedVecEnv, "step_wait", timers["vec_env"]),
         (DummyVecEnv, "reset", timers["vec_env"]),
         (PPO, "learn", timers["learn"]),
         (PPO, "collect_rollouts", timers["rollouts"]),
@@ -136,7 +150,14 @@ def ppo_training_profile(n_timesteps: int) -> dict[str, float]:
     ]
     with tempfile.TemporaryDirectory(prefix="ecvt_bench_ppo_") as log_dir, _timed_methods(targets):
         t0 = time.perf_counter()
-        train(n_timesteps=n_timesteps, log_dir=log_dir, progress_bar=False, verbose=0, command="benchmark")
+        train(
+            n_timesteps=n_timesteps,
+            log_dir=log_dir,
+            vec_env=vec_env,
+            progress_bar=False,
+            verbose=0,
+            command="benchmark",
+        )
         wall = time.perf_counter() - t0
     out = {f"{name}_s": timer.seconds for name, timer in timers.items()}
     out.update(
@@ -178,26 +199,30 @@ def run(quick: bool = False) -> list[Measure]:
     )
     n_ppo = 2048 if quick else 8192
     load = load_average()[0]
-    prof = ppo_training_profile(n_ppo)
+    prof = ppo_training_profile(n_ppo, "batched")  # the default of agents.train
+    dummy = ppo_training_profile(n_ppo, "dummy")
     learn = prof["learn_s"]
-    share = prof["env_s"] / learn
-    share_vec = prof["vec_env_s"] / learn
-    share_end_to_end = prof["env_s"] / prof["wall_s"]
-    env_us = prof["env_s"] / n_ppo * 1e6
+    share = prof["vec_env_s"] / learn
+    share_end_to_end = prof["vec_env_s"] / prof["wall_s"]
+    d_learn = dummy["learn_s"]
+    d_env_share = dummy["env_s"] / d_learn
+    d_vec_share = dummy["vec_env_s"] / d_learn
+    vec_us = prof["vec_env_s"] / n_ppo * 1e6
+    d_env_us = dummy["env_s"] / n_ppo * 1e6
+    d_vec_us = dummy["vec_env_s"] / n_ppo * 1e6
     ppo_us = (learn - prof["vec_env_s"]) / n_ppo * 1e6  # PPO's own work per frame (rollout side + updates)
     rollout_us = (prof["rollouts_s"] - prof["vec_env_s"]) / n_ppo * 1e6
     update_us = prof["updates_s"] / n_ppo * 1e6
-    wrappers_us = (prof["vec_env_s"] - prof["env_s"]) / n_ppo * 1e6
     why = ""
     if share >= 0.25:
-        budget_us = (ppo_us + wrappers_us) / 3.0
+        budget_us = ppo_us / 3.0
         why = (
-            f" Missed by {100.0 * share - 25.0:.1f} points: the env costs {env_us:.0f} us per frame, "
-            f"PPO's own work {ppo_us:.0f} us ({rollout_us:.0f} us of rollout bookkeeping and policy forward "
-            f"passes, {update_us:.0f} us of gradient updates) and the wrappers {wrappers_us:.0f} us, so a "
-            f"quarter would need the env at {budget_us:.0f} us per frame, less than the "
-            f"{env['kernel_us']:.0f} us its gear window takes at the physics' default resolution "
-            f"({env['rk4_per_step']:.0f} RK4 steps per step, each near the latency limit); see "
+            f" Missed by {100.0 * share - 25.0:.1f} points: the env side costs {vec_us:.0f} us per frame "
+            f"(DummyVecEnv: {d_vec_us:.0f}), PPO's own work {ppo_us:.0f} us ({rollout_us:.0f} us of rollout "
+            f"bookkeeping and policy forward passes, {update_us:.0f} us of gradient updates), so a quarter "
+            f"would need the env side at {budget_us:.0f} us per frame, less than the "
+            f"{env['kernel_us']:.0f} us its gear window takes on one core at the physics' default "
+            f"resolution ({env['rk4_per_step']:.0f} RK4 steps per step, each near the latency limit); see "
             "docs/performance.md."
         )
     out.append(
@@ -208,10 +233,11 @@ def run(quick: bool = False) -> list[Measure]:
             "frames/s",
             note=(
                 f"agents.train.train with agents/hyperparams/ppo.yml (n_envs {prof['n_envs']}, n_steps "
-                f"{prof['n_steps']}, n_epochs {prof['n_epochs']}, batch {prof['batch_size']}, DummyVecEnv, "
-                f"1 torch thread): {n_ppo} timesteps in {learn:.2f} s of PPO.learn (the training loop); "
-                f"the whole train() call, set-up and final save included, {prof['wall_s']:.1f} s; "
-                f"load average {load:.2f}"
+                f"{prof['n_steps']}, n_epochs {prof['n_epochs']}, batch {prof['batch_size']}, 1 torch "
+                f"thread, vec_env 'batched', the default): {n_ppo} timesteps in {learn:.2f} s of PPO.learn "
+                f"(the training loop); the whole train() call, set-up and final save included, "
+                f"{prof['wall_s']:.1f} s; with DummyVecEnv {dummy['fps']:.0f} frames/s "
+                f"({prof['fps'] / dummy['fps']:.2f}x); load average {load:.2f}"
             ),
         )
     )
@@ -224,11 +250,12 @@ def run(quick: bool = False) -> list[Measure]:
             target="< 25 %",
             met=share < 0.25,
             note=(
-                f"{prof['env_s']:.2f} s in ECVTGearEnv.step/reset ({prof['env_calls']} calls) of "
-                f"{learn:.2f} s of PPO.learn; with the gymnasium/Monitor wrappers and DummyVecEnv "
-                f"{100.0 * share_vec:.1f} %; "
-                f"of the whole train() call, set-up included (how earlier runs measured it), "
-                f"{100.0 * share_end_to_end:.1f} %.{why}"
+                f"{prof['vec_env_s']:.2f} s on the env side (the vector env's step_wait/reset: env, "
+                f"wrappers, the batched gear windows) of {learn:.2f} s of PPO.learn "
+                f"({100.0 * share_end_to_end:.1f} % of the whole train() call, set-up included); with "
+                f"DummyVecEnv {100.0 * d_vec_share:.1f} % on the env side, {100.0 * d_env_share:.1f} % "
+                f"inside ECVTGearEnv.step/reset alone "
+                f"({d_env_us:.0f} us per frame).{why}"
             ),
         )
     )

@@ -440,3 +440,76 @@ def test_shipped_model_matches_the_environment():
     assert record["train_cycles"] == ["wltc3b", "nedc"] and record["sessions"][0]["command"]
     rec = E.run_episode(policy, _env("udds"), seed=0, max_steps=5)
     assert rec.n_steps == 5
+
+
+# ----------------------------------------------------------------------------------------------------------
+# the batched vector env
+# ----------------------------------------------------------------------------------------------------------
+def _vec_fns(n: int, wrap=None):
+    import functools
+
+    def build(rank: int):
+        env = T._ranked_env(rank, 7, T.ENV_ID, None, {"segment_s": 6, "cycle": "udds"}, None, True)
+        return wrap(env) if wrap is not None else env
+
+    return [functools.partial(build, rank) for rank in range(n)]
+
+
+def _vec_rollout(venv, n_steps: int) -> list:
+    venv.seed(11)
+    out = [venv.reset()]
+    rng = np.random.default_rng(12)
+    for _ in range(n_steps):
+        obs, rew, done, infos = venv.step(rng.uniform(-1.0, 1.0, (venv.num_envs, 1)).astype(np.float32))
+        # Monitor's episode record holds the wall time ("t"): everything else must match
+        infos = [{k: ({**v, "t": 0.0} if k == "episode" else v) for k, v in info.items()} for info in infos]
+        out.append((obs, rew, done, infos))
+    venv.close()
+    return out
+
+
+def _assert_same_rollouts(a: list, b: list) -> None:
+    assert np.array_equal(a[0], b[0])
+    for (obs_a, rew_a, done_a, infos_a), (obs_b, rew_b, done_b, infos_b) in zip(a[1:], b[1:], strict=True):
+        assert np.array_equal(obs_a, obs_b) and np.array_equal(rew_a, rew_b)
+        assert np.array_equal(done_a, done_b)
+        for info_a, info_b in zip(infos_a, infos_b, strict=True):
+            assert info_a.keys() == info_b.keys()
+            for key, value in info_a.items():
+                if isinstance(value, np.ndarray):
+                    assert np.array_equal(value, info_b[key]), key
+                else:
+                    assert value == info_b[key], key
+
+
+def test_batched_vec_env_gives_the_dummy_vec_env_results_bit_for_bit():
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.vec_env import BatchedVecEnv
+
+    batched = BatchedVecEnv(_vec_fns(2))
+    assert batched.batched_envs == 2  # Monitor and gymnasium's wrappers pass the action through
+    got = _vec_rollout(batched, 14)  # segments of 6 s: two auto-resets per env, terminal observations
+    want = _vec_rollout(DummyVecEnv(_vec_fns(2)), 14)
+    assert sum(bool(np.any(step[2])) for step in want[1:]) >= 2
+    _assert_same_rollouts(got, want)
+
+
+def test_batched_vec_env_steps_unknown_wrappers_whole_and_recovers_from_a_bad_action():
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.vec_env import BatchedVecEnv
+
+    wrap = gym.wrappers.ClipAction  # transforms the action: not known to pass it through
+    batched = BatchedVecEnv(_vec_fns(2, wrap))
+    assert batched.batched_envs == 0
+    _assert_same_rollouts(_vec_rollout(batched, 8), _vec_rollout(DummyVecEnv(_vec_fns(2, wrap)), 8))
+
+    venv = BatchedVecEnv(_vec_fns(2))
+    venv.seed(1)
+    venv.reset()
+    with pytest.raises(ValueError, match="action must be finite"):
+        venv.step(np.array([[0.1], [np.nan]], dtype=np.float32))
+    obs, _, _, _ = venv.step(np.array([[0.1], [0.2]], dtype=np.float32))  # no half-done step is left
+    assert obs.shape == (2, *venv.observation_space.shape)
+    venv.close()

@@ -515,7 +515,8 @@ def test_hermite_crossing_is_a_root_of_the_cubic_in_its_bracket() -> None:
     from ecvt_gym.dynamics._kernels import hermite_crossing
 
     rng = np.random.default_rng(7)
-    cases = [(1.0, -1.0, 0.0, 0.0), (0.0, -2.0, 1.0, 1.0), (3e-7, -1e-7, -4e-7, 9e-7), (-1.0, 1e-300, 5.0, -5.0)]
+    cases = [(1.0, -1.0, 0.0, 0.0), (0.0, -2.0, 1.0, 1.0), (3e-7, -1e-7, -4e-7, 9e-7)]
+    cases.append((-1.0, 1e-300, 5.0, -5.0))
     for _ in range(300):
         g0, g1 = rng.uniform(1e-9, 1e-5, 2) * np.array([1.0, -1.0]) * rng.choice([-1.0, 1.0])
         m0, m1 = rng.normal(0.0, 3e-5, 2)

@@ -364,3 +364,87 @@ def test_golden_rollouts_match_the_pinned_file() -> None:
             np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, err_msg=key)
         else:
             np.testing.assert_array_equal(got, want, err_msg=key)
+
+
+# ---------------------------------------------------------------- the step in two halves
+def _split_step(env: ECVTGearEnv, action: np.ndarray):
+    job = env.step_begin(action)
+    if job is not None:
+        job.run()
+    return env.step_end()
+
+
+def _same_step(a, b) -> None:
+    obs_a, rew_a, term_a, trunc_a, info_a = a
+    obs_b, rew_b, term_b, trunc_b, info_b = b
+    assert np.array_equal(obs_a, obs_b) and rew_a == rew_b and term_a == term_b and trunc_a == trunc_b
+    assert info_a == info_b
+
+
+def test_step_begin_and_end_are_the_step() -> None:
+    # the two halves, and the window run through run_window_jobs, give the step, bit for bit (quasi-static
+    # launch and integrated windows)
+    from ecvt_gym.envs import run_window_jobs
+
+    envs = [_make(cycle="udds", segment_s=25) for _ in range(3)]
+    for env in envs:
+        env.reset(seed=4, options={"start_s": 15})
+    rng = np.random.default_rng(5)
+    n_jobs = 0
+    for _ in range(25):
+        action = rng.uniform(-1.0, 1.0, 1).astype(np.float32)
+        whole = envs[0].step(action)
+        _same_step(whole, _split_step(envs[1], action))
+        job = envs[2].step_begin(action)
+        if job is not None:
+            n_jobs += 1
+            run_window_jobs([job], n_slots=3)
+            assert job.status is not None
+        _same_step(whole, envs[2].step_end())
+    assert 5 < n_jobs < 25  # both kinds of interval were stepped
+
+
+def test_run_window_jobs_equals_the_jobs_one_after_the_other() -> None:
+    from ecvt_gym.envs import run_window_jobs
+
+    def fleet() -> list[ECVTGearEnv]:
+        out = [_make(cycle=c, segment_s=30) for c in ("wltc3b", "us06", "hwfet")]
+        for k, env in enumerate(out):
+            env.reset(seed=k, options={"start_s": 200})
+        return out
+
+    together, alone = fleet(), fleet()
+    rng = np.random.default_rng(9)
+    n_batched = 0
+    for _ in range(12):
+        actions = rng.uniform(-1.0, 1.0, (3, 1)).astype(np.float32)
+        jobs = [env.step_begin(a) for env, a in zip(together, actions, strict=True)]
+        jobs = [j for j in jobs if j is not None]
+        n_batched += len(jobs) >= 2  # the compiled batch over the cores (a single job runs alone)
+        run_window_jobs(jobs, n_slots=3)
+        for env_t, env_a, a in zip(together, alone, actions, strict=True):
+            _same_step(env_a.step(a), env_t.step_end())
+    assert n_batched >= 6
+
+
+def test_step_halves_refuse_misuse() -> None:
+    env = _make(cycle="udds", segment_s=10)
+    env.reset(seed=0, options={"start_s": 40})
+    a, b = np.array([0.2], np.float32), np.array([-0.5], np.float32)
+    with pytest.raises(RuntimeError, match="step_end"):
+        env.step_end()
+    env.step_begin(a)
+    with pytest.raises(RuntimeError, match="twice"):
+        env.step_begin(a)
+    with pytest.raises(RuntimeError, match="another action"):
+        env.step(b)
+    reference = _make(cycle="udds", segment_s=10)
+    reference.reset(seed=0, options={"start_s": 40})
+    _same_step(reference.step(a), env.step(a))  # the pending step, finished through step()
+    env.step_begin(b)
+    env.step_discard()  # dropped: nothing was committed
+    _same_step(reference.step(b), env.step(b))
+    env.step_begin(a)
+    env.reset(seed=0, options={"start_s": 40})  # reset drops a pending step too
+    reference.reset(seed=0, options={"start_s": 40})
+    _same_step(reference.step(a), env.step(a))

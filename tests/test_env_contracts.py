@@ -14,6 +14,7 @@ import pytest
 
 import ecvt_gym  # noqa: F401  (registers ECVTGear-v0)
 from ecvt_gym.envs import ECVTGearEnv, RewardWeights, observation_names
+from ecvt_gym.envs.ecvt_gear import _run_to_end
 
 ENV_ID = "ECVTGear-v0"
 # a short urban window of WLTC 3b with stops, launches and braking (the episode: 12 s)
@@ -425,7 +426,8 @@ def test_direct_gear_window_equals_the_public_integrate(lyapunov, keep_trace) ->
     ]
     for speed, torque in ramps:
         n_steps = env._steps_per_period(float(speed.min()))
-        got = env._integrate_window(state0, speed, torque, n_steps, keep_trace)
+        # a generator that yields the kernel call as a job: driven to its end here
+        got = _run_to_end(env._integrate_window(state0, speed, torque, n_steps, keep_trace))
         ref = env.dynamics.integrate(
             state=state0,
             speed_rpm=speed,
@@ -454,4 +456,4 @@ def test_direct_gear_window_equals_the_public_integrate(lyapunov, keep_trace) ->
             assert got["trajectory_time_s"].tobytes() == ref.trajectory_time_s.tobytes()
         assert np.array_equal(state0, env._gear_state)  # the carried state is not touched
     with pytest.raises(ValueError, match="speed_rpm"):
-        env._integrate_window(state0, np.array([2.0e5]), np.array([10.0]), 16, False)
+        _run_to_end(env._integrate_window(state0, np.array([2.0e5]), np.array([10.0]), 16, False))

@@ -1503,3 +1503,59 @@ def sweep_branches(
                 branch_valid[j] = 1
             else:
                 branch_valid[j] = 0
+
+
+@njit(cache=True, parallel=True)
+def integrate_stretches(
+    active,
+    states,
+    phase0s,
+    time0s,
+    n_transients,
+    n_records,
+    n_steps,
+    params,
+    tables,
+    ln_torque_grids,
+    speeds_bp_rpm,
+    torques_bp_nm,
+    trajectory_every,
+    lyapunov,
+    lyapunov_d0,
+    out_poincare,
+    out_trajectory,
+    out_trajectory_time,
+    out_stats,
+    out_status,
+):
+    """Several independent stretches at once (``prange`` over them): stretch ``j`` is
+    ``integrate_stretch`` on entry ``j`` of every argument, skipped where ``active[j]`` is False.
+
+    The array arguments are tuples of arrays (one per stretch, each as for :func:`integrate_stretch`), the
+    scalar ones arrays (float64: ``phase0s``, ``time0s``, ``lyapunov_d0``; int64: ``n_transients``,
+    ``n_records``, ``n_steps``, ``trajectory_every``; bool: ``lyapunov``, ``active``).  Each stretch writes
+    only into its own arrays, and ``out_status[j]`` receives its status: the results are those of the
+    sequential calls, bit for bit, whatever the number of threads.
+    """
+    for j in prange(active.shape[0]):
+        if active[j]:
+            out_status[j] = integrate_stretch(
+                states[j],
+                phase0s[j],
+                time0s[j],
+                n_transients[j],
+                n_records[j],
+                n_steps[j],
+                params[j],
+                tables[j],
+                ln_torque_grids[j],
+                speeds_bp_rpm[j],
+                torques_bp_nm[j],
+                trajectory_every[j],
+                lyapunov[j],
+                lyapunov_d0[j],
+                out_poincare[j],
+                out_trajectory[j],
+                out_trajectory_time[j],
+                out_stats[j],
+            )

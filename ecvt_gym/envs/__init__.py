@@ -8,6 +8,7 @@ from __future__ import annotations
 from ecvt_gym.envs.ecvt_gear import ACTION_TYPES, ENERGY_KEYS, ECVTGearEnv
 from ecvt_gym.envs.observation import observation_names, observation_table
 from ecvt_gym.envs.reward import COST_TERMS, GearReward, RewardWeights
+from ecvt_gym.envs.window_jobs import WindowJob, run_window_jobs
 
 __all__ = [
     "ECVTGearEnv",
@@ -18,4 +19,6 @@ __all__ = [
     "COST_TERMS",
     "observation_names",
     "observation_table",
+    "WindowJob",
+    "run_window_jobs",
 ]

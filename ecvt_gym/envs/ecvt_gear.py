@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -18,8 +19,16 @@ from ecvt_gym.envs import _kernels as _ek
 from ecvt_gym.envs import _parts, indicators
 from ecvt_gym.envs.observation import observation_bounds, observation_names
 from ecvt_gym.envs.reward import COST_TERMS, GearReward, RewardWeights
+from ecvt_gym.envs.window_jobs import WindowJob
 
-__all__ = ["ECVTGearEnv", "ACTION_TYPES", "ENERGY_KEYS", "MIN_STEPS_PER_PERIOD", "N_QUASI_STATIC_PHASES"]
+__all__ = [
+    "ECVTGearEnv",
+    "WindowJob",
+    "ACTION_TYPES",
+    "ENERGY_KEYS",
+    "MIN_STEPS_PER_PERIOD",
+    "N_QUASI_STATIC_PHASES",
+]
 
 #: The two action conventions: a box [-1, 1] mapped onto the variator range, or the physical ratio.
 ACTION_TYPES = ("normalized", "ratio")
@@ -90,6 +99,20 @@ def _bind_dynamics_modules() -> None:
 # ------------------------------------------------------------------------------------------------------------
 # plain records passed between the parts of one step
 # ------------------------------------------------------------------------------------------------------------
+def _run_to_end(steps: Generator) -> Any:
+    """Drive a simulation generator of the env: run the job it yields (if any) and return its result."""
+    try:
+        job = next(steps)
+    except StopIteration as done:
+        return done.value
+    job.run()
+    try:
+        steps.send(None)
+    except StopIteration as done:
+        return done.value
+    raise RuntimeError("the gear window yielded more than one job")  # pragma: no cover
+
+
 class _Point(NamedTuple):
     """The motor (pinion) operating point at the end of an interval: what the observation reads.
 
@@ -404,6 +427,7 @@ class ECVTGearEnv(gym.Env, EzPickle):
         #: ``(cycle time s, window)`` of the last integrated gear window with a trace (render modes only)
         self.last_window: tuple[float, _GearOutcome] | None = None
         self._renderer = None
+        self._pending: tuple | None = None  # a step between step_begin and its end
 
     # --------------------------------------------------------------------------------------------------------
     # conversions and queries for baselines
@@ -482,7 +506,7 @@ class ECVTGearEnv(gym.Env, EzPickle):
         out = np.empty(cand.size)
         for i in range(cand.size):
             target = min(max(float(cand[i]), self.ratio_min), self.ratio_max)
-            outcome = self._simulate(target, keep_trace=False)
+            outcome = _run_to_end(self._simulate(target, keep_trace=False))
             out[i] = outcome["reward"]
         return out
 
@@ -491,6 +515,7 @@ class ECVTGearEnv(gym.Env, EzPickle):
     # --------------------------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self._pending = None
         options = {} if options is None else dict(options)
         if len(self._cycles) > 1:
             self._cycle_index = int(self.np_random.integers(len(self._cycles)))
@@ -560,12 +585,66 @@ class ECVTGearEnv(gym.Env, EzPickle):
         return obs, info
 
     def step(self, action: Any):
+        if self._pending is not None:
+            # the second half of a step begun by step_begin (a vector env that ran the window with others,
+            # calling step through the wrappers now): the action must be the one the step was begun with
+            target, clipped = self._action_to_target(action)
+            if (target, clipped) != self._pending[:2]:
+                raise RuntimeError(
+                    "step(action) called while a step begun by step_begin() with another action is pending"
+                )
+            return self.step_end()
+        job = self.step_begin(action)
+        if job is not None:
+            job.run()
+        return self.step_end()
+
+    def step_begin(self, action: Any) -> WindowJob | None:
+        """First half of :meth:`step`: everything up to the gear window's compiled integration.
+
+        Returns the window's :class:`WindowJob` (or ``None`` when the interval needs no integration: a
+        quasi-static window).  The caller may run it, alone (``job.run()``) or with other environments'
+        jobs (:func:`ecvt_gym.envs.window_jobs.run_window_jobs`, on all cores), then finishes the step with
+        :meth:`step_end` or with ``step(action)`` (the same action: through the wrappers), which runs the
+        job if it has not run and returns what :meth:`step` returns.  ``step(a)`` is exactly
+        ``step_begin(a)``, ``run``, ``step_end()``; nothing in the env changes before the step is finished,
+        and ``reset`` (or :meth:`step_discard`) drops a pending step.
+        """
         if self._done:
             raise RuntimeError("step() called on a finished episode: call reset() first")
+        if self._pending is not None:
+            raise RuntimeError("step_begin() called twice: finish the pending step with step_end() first")
         target, clipped = self._action_to_target(action)
+        steps = self._simulate(target, keep_trace=self.render_mode is not None)
+        try:
+            job = next(steps)
+        except StopIteration as done:  # no gear window to integrate
+            self._pending = (target, clipped, None, None, done.value)
+            return None
+        self._pending = (target, clipped, steps, job, None)
+        return job
+
+    def step_discard(self) -> None:
+        """Drop a step begun by :meth:`step_begin` (nothing of it was committed); no-op without one."""
+        self._pending = None
+
+    def step_end(self):
+        """Second half of :meth:`step` (after :meth:`step_begin`): runs the job if it has not run, returns
+        the step's result."""
+        if self._pending is None:
+            raise RuntimeError("step_end() called without a pending step: call step_begin() first")
+        _, clipped, steps, job, out = self._pending
+        self._pending = None
+        if steps is not None:
+            job.run()
+            try:
+                steps.send(None)
+            except StopIteration as done:
+                out = done.value
+            else:  # pragma: no cover (the simulation yields one job at most)
+                raise RuntimeError("the gear window yielded more than one job")
         if clipped:
             self._n_action_clipped += 1
-        out = self._simulate(target, keep_trace=self.render_mode is not None)
         self._commit(out)
         info = out["info"]
         info["action_clipped"] = clipped
@@ -717,8 +796,12 @@ class ECVTGearEnv(gym.Env, EzPickle):
             return speed[:1].copy(), torque[:1].copy()
         return speed, torque
 
-    def _gear_window(self, speed_rpm: np.ndarray, torque_nm: np.ndarray, keep_trace: bool) -> _GearOutcome:
-        """Integrate one gear window from the carried state; a numerical failure is returned, not raised."""
+    def _gear_window(self, speed_rpm: np.ndarray, torque_nm: np.ndarray, keep_trace: bool) -> Generator:
+        """Integrate one gear window from the carried state; a numerical failure is returned, not raised.
+
+        A generator (``yield from`` it): it yields the window's :class:`WindowJob` once, to be run before it
+        is resumed, and returns the ``_GearOutcome`` (a quasi-static window returns without yielding).
+        """
         end_speed = float(speed_rpm[-1])
         end_torque = float(torque_nm[-1])
         if end_speed < self.min_mesh_speed_rpm:
@@ -731,7 +814,7 @@ class ECVTGearEnv(gym.Env, EzPickle):
             state0 = self._gear_state
         n_steps = self._steps_per_period(float(speed_bp.min()))
         try:
-            res = self._integrate_window(state0, speed_bp, torque_bp, n_steps, keep_trace)
+            res = yield from self._integrate_window(state0, speed_bp, torque_bp, n_steps, keep_trace)
         except _gear_model.IntegrationError as exc:
             return self._quasi_static(end_torque, end_speed, 0.0, failure=True, message=str(exc))
         ptp = max(float(res["dte_max_m"]) - float(res["dte_min_m"]), 0.0)
@@ -773,8 +856,11 @@ class ECVTGearEnv(gym.Env, EzPickle):
 
     def _integrate_window(
         self, state0: np.ndarray, speed_bp: np.ndarray, torque_bp: np.ndarray, n_steps: int, keep_trace: bool
-    ) -> dict[str, Any]:
+    ) -> Generator:
         """One gear window through the compiled stretch kernel, without the per-call input checks.
+
+        A generator: yields the kernel call as a :class:`WindowJob` (when the inputs are inside the front
+        end's limits), then returns the window's results.
 
         Mirrors :meth:`GearDynamics.integrate` (same kernel, same arguments, same parameter vector and the
         same reduction of the statistics) on inputs the environment has made valid: a finite carried state,
@@ -806,7 +892,8 @@ class ECVTGearEnv(gym.Env, EzPickle):
             else:
                 traj, traj_t = np.empty((0, N_STATE)), np.empty(0)
             stats = np.empty(lay.N_STAT)
-            status = gear_kernels.integrate_stretch(
+            job = WindowJob(
+                gear_kernels.integrate_stretch,
                 state,
                 float(self._phase),
                 0.0,
@@ -826,6 +913,8 @@ class ECVTGearEnv(gym.Env, EzPickle):
                 traj_t,
                 stats,
             )
+            yield job
+            status = job.status
         if status != gear_model.STATUS_OK:
             # the front end raises its own error (same inputs, deterministic), or returns the same result
             res = dyn.integrate(
@@ -854,8 +943,11 @@ class ECVTGearEnv(gym.Env, EzPickle):
         out["trajectory"] = traj if trajectory_every > 0 else None
         return out
 
-    def _simulate(self, target_ratio: float, keep_trace: bool) -> dict[str, Any]:
-        """Everything one step would do, without changing the env: returns the outcome to commit."""
+    def _simulate(self, target_ratio: float, keep_trace: bool) -> Generator:
+        """Everything one step would do, without changing the env: returns the outcome to commit.
+
+        A generator: yields the gear window's :class:`WindowJob` (if any) once, then returns the outcome.
+        """
         d = self._demand
         dt = float(d.dt_s)
         idx = self._index_now()
@@ -884,7 +976,7 @@ class ECVTGearEnv(gym.Env, EzPickle):
         torques = np.empty(n + 1)
         torques[0] = prev.motor_torque_nm
         torques[1:] = rows[:, _dk.OP_MOTOR_TORQUE]
-        gear = self._gear_window(speeds, torques, keep_trace)
+        gear = yield from self._gear_window(speeds, torques, keep_trace)
 
         demand_traction_j = max(e["wheel"], 0.0) + e["unmet"]
         unmet_share = min(e["unmet"] / demand_traction_j, 1.0) if demand_traction_j > 0.0 else 0.0
