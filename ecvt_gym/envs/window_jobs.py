@@ -76,7 +76,15 @@ def run_window_jobs(jobs: Sequence[WindowJob], n_slots: int | None = None) -> No
         else:
             job.run()
     n = max(len(batch), n_slots or 0)
-    padded = batch + [batch[0]] * (n - len(batch))  # inactive copies: never integrated
+    # the compiled loop hands each thread a contiguous block of slots: spread the jobs evenly over the slots
+    # (the others hold inactive copies of the first job, never integrated), so that padding does not pile
+    # every job onto the first threads
+    slots = [(k * n) // len(batch) for k in range(len(batch))]
+    padded = [batch[0]] * n
+    active = np.zeros(n, dtype=np.bool_)
+    for slot, job in zip(slots, batch, strict=True):
+        padded[slot] = job
+        active[slot] = True
     columns = list(zip(*(job.args for job in padded), strict=True))
     packed: list[Any] = [None] * _N_ARGS
     for i in _ARRAY_ARGS:
@@ -87,11 +95,10 @@ def run_window_jobs(jobs: Sequence[WindowJob], n_slots: int | None = None) -> No
         packed[i] = np.array(columns[i], dtype=np.int64)
     for i in _BOOL_ARGS:
         packed[i] = np.array(columns[i], dtype=np.bool_)
-    active = np.zeros(n, dtype=np.bool_)
-    active[: len(batch)] = True
     status = np.zeros(n, dtype=np.int64)
     from ecvt_gym.dynamics._kernels import integrate_stretches
 
     integrate_stretches(active, *packed, status)
-    for job, code in zip(batch, status.tolist(), strict=False):
-        job.status = int(code)
+    codes = status.tolist()
+    for slot, job in zip(slots, batch, strict=True):
+        job.status = int(codes[slot])
