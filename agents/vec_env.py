@@ -50,12 +50,13 @@ PASS_THROUGH_WRAPPERS: tuple[type, ...] = (
     gym.wrappers.TimeLimit,
 )
 
-#: value types an info dict may hold by reference (immutable: a deep copy returns the same object)
-_IMMUTABLE_SCALARS = (float, int, bool, str, type(None), np.floating, np.integer, np.bool_)
+#: value types an info dict may hold by reference (immutable: a deep copy returns the same object); exact
+#: types (a subclass, e.g. a NumPy scalar, takes the deep copy: the same result, only slower)
+_IMMUTABLE_SCALARS = frozenset((float, int, bool, str, type(None)))
 
 
 def _all_scalars(info: dict) -> bool:
-    return all(isinstance(value, _IMMUTABLE_SCALARS) for value in info.values())
+    return set(map(type, info.values())) <= _IMMUTABLE_SCALARS
 
 
 def _splittable_core(env: gym.Env) -> Any:
