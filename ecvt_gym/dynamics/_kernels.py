@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..gear._mesh_stiffness_kernel import mesh_stiffness_interp, torque_coordinate
+from ..gear._mesh_stiffness_kernel import mesh_stiffness_interp, phase_cell, torque_coordinate
 from ._layout import (
     N_STAT,
     N_STATE,
@@ -353,16 +353,7 @@ def _flank_pair(table, n_phase, i0, ft, phase):
     out = 0.0
     coast_value = 0.0
     for flank in range(2):
-        q = -phase if flank == 1 else phase
-        q = q - math.floor(q)
-        xp = q * n_phase
-        j0 = int(xp)
-        if j0 >= n_phase:
-            j0 = n_phase - 1
-        fp = xp - j0
-        j1 = j0 + 1
-        if j1 >= n_phase:
-            j1 = 0
+        j0, j1, fp = phase_cell(phase, n_phase, flank == 1)
         if table.shape[0] == 1:
             k = table[0, j0] * (1.0 - fp) + table[0, j1] * fp
         else:

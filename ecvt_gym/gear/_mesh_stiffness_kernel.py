@@ -48,6 +48,29 @@ def torque_coordinate(ln_torque_grid, torque_abs_nm):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def phase_cell(phase_cycles, n_phase, coast):
+    """Table columns ``j0``, ``j1`` (periodic) and weight ``fp`` of a mesh phase: the one definition of the
+    phase axis, shared by :func:`mesh_stiffness_interp` and the dynamics kernels that read both flanks.
+
+    :param phase_cycles: mesh phase in mesh cycles (any real value; only its fractional part matters).
+    :param n_phase: number of table columns.
+    :param coast: True for the coast flank (phase mirrored).
+    :return: ``(j0, j1, fp)``: the value is ``(1 - fp) row[j0] + fp row[j1]``.
+    """
+    p = -phase_cycles if coast else phase_cycles
+    p = p - math.floor(p)
+    xp = p * n_phase
+    j0 = int(xp)
+    if j0 >= n_phase:
+        j0 = n_phase - 1
+    fp = xp - j0
+    j1 = j0 + 1
+    if j1 >= n_phase:
+        j1 = 0
+    return j0, j1, fp
+
+
+@njit(cache=True, nogil=True, inline="always")
 def mesh_stiffness_interp(table, ln_torque_grid, phase_cycles, torque_abs_nm, coast):
     """Bilinear interpolation of the TVMS table: periodic-linear in phase, linear in ln|T| (clamped).
 
@@ -59,17 +82,7 @@ def mesh_stiffness_interp(table, ln_torque_grid, phase_cycles, torque_abs_nm, co
     :return: mesh stiffness in N/m.
     """
     n_torque = table.shape[0]
-    n_phase = table.shape[1]
-    p = -phase_cycles if coast else phase_cycles
-    p = p - math.floor(p)
-    xp = p * n_phase
-    j0 = int(xp)
-    if j0 >= n_phase:
-        j0 = n_phase - 1
-    fp = xp - j0
-    j1 = j0 + 1
-    if j1 >= n_phase:
-        j1 = 0
+    j0, j1, fp = phase_cell(phase_cycles, table.shape[1], coast)
     # torque coordinate
     if n_torque == 1:
         return table[0, j0] * (1.0 - fp) + table[0, j1] * fp
