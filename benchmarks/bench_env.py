@@ -35,7 +35,7 @@ def env_steps_per_second(n_steps: int, warmup: int = 20, seed: int = 0) -> dict[
     Returns the rate, the episodes reset, the wall time inside the compiled gear-window kernel
     (``integrate_stretch``, wrapped with a counter) and the RK4 steps it took, both per env step.
     """
-    from ecvt_gym.envs import ecvt_gear
+    from ecvt_gym.dynamics import _kernels as kernels
 
     env = gymnasium.make("ECVTGear-v0")
     env.reset(seed=seed)
@@ -44,7 +44,6 @@ def env_steps_per_second(n_steps: int, warmup: int = 20, seed: int = 0) -> dict[
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         if term or trunc:
             env.reset()
-    kernels = ecvt_gear._gear_kernels
     original = kernels.integrate_stretch
     kernel = {"s": 0.0, "rk4": 0}
 

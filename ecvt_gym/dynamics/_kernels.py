@@ -599,6 +599,8 @@ def _stage_block_at(
 
     The arithmetic of :func:`rhs_phase`: the STE from its sinusoid, the speed and the torque from the ramps
     at ``fraction``, both flanks' TVMS from ``table`` at the phase (one torque coordinate for both).
+    :func:`tabulate_period_stages` writes the same block with the STE from the grid; the two stay written
+    out: a shared inlined helper made that tabulation loop 2x slower (measured, 37 -> 74 ns per point).
     :param inv_masses: the ``period_values`` array (``PV_INV_M_*`` entries used).
     """
     angle = TWO_PI * phase + p[P_STE_PHASE]

@@ -81,19 +81,17 @@ _WINDOW_FIELDS = (
 
 # the gear-dynamics modules the step reads, bound once by the first environment built (the package is imported
 # lazily, for the start-up time; a function-level import on every step costs about a microsecond each)
-_gear_kernels: Any = None
 _gear_model: Any = None
 _layout: Any = None
 
 
 def _bind_dynamics_modules() -> None:
-    global _gear_kernels, _gear_model, _layout
+    global _gear_model, _layout
     if _layout is None:
-        from ecvt_gym.dynamics import _kernels as gear_kernels
         from ecvt_gym.dynamics import _layout as layout
         from ecvt_gym.dynamics import model as gear_model
 
-        _gear_kernels, _gear_model, _layout = gear_kernels, gear_model, layout
+        _gear_model, _layout = gear_model, layout
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -868,7 +866,7 @@ class ECVTGearEnv(gym.Env, EzPickle):
         and any non-OK kernel status, goes through ``GearDynamics.integrate`` itself, which raises exactly
         what it always raised (the clear ``ValueError`` or the ``IntegrationError`` with its hint).
         """
-        gear_kernels, gear_model, lay = _gear_kernels, _gear_model, _layout
+        gear_model, lay = _gear_model, _layout
         N_STATE = lay.N_STATE  # noqa: N806 (the layout's names)
 
         dyn = self.dynamics
@@ -893,7 +891,6 @@ class ECVTGearEnv(gym.Env, EzPickle):
                 traj, traj_t = np.empty((0, N_STATE)), np.empty(0)
             stats = np.empty(lay.N_STAT)
             job = WindowJob(
-                gear_kernels.integrate_stretch,
                 state,
                 float(self._phase),
                 0.0,

@@ -9,7 +9,7 @@ the other, bit for bit: each job writes only into its own arrays.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -24,24 +24,37 @@ _BOOL_ARGS = (12,)
 _N_ARGS = 18
 
 
+_kernels_module: Any = None
+
+
+def _dynamics_kernels() -> Any:
+    """``ecvt_gym.dynamics._kernels``, imported on first use (the package's start-up time) and kept."""
+    global _kernels_module
+    if _kernels_module is None:
+        from ecvt_gym.dynamics import _kernels
+
+        _kernels_module = _kernels
+    return _kernels_module
+
+
 class WindowJob:
     """A gear window's compiled integration, ready to run: ``run()`` calls the kernel, ``status`` its result.
 
-    ``args`` are the arguments of ``ecvt_gym.dynamics._kernels.integrate_stretch``; a job writes only into
-    its own arrays (the carried state, the statistics, the Poincare section, the trajectory).
+    ``args`` are the arguments of ``ecvt_gym.dynamics._kernels.integrate_stretch`` (the kernel a job runs,
+    alone or batched by :func:`run_window_jobs`); a job writes only into its own arrays (the carried state,
+    the statistics, the Poincare section, the trajectory).
     """
 
-    __slots__ = ("kernel", "args", "status")
+    __slots__ = ("args", "status")
 
-    def __init__(self, kernel: Callable[..., int], *args: Any) -> None:
-        self.kernel = kernel
+    def __init__(self, *args: Any) -> None:
         self.args = args
         self.status: int | None = None
 
     def run(self) -> None:
         """Integrate the window (once; a second call does nothing)."""
         if self.status is None:
-            self.status = int(self.kernel(*self.args))
+            self.status = int(_dynamics_kernels().integrate_stretch(*self.args))
 
 
 def _array_kind(a: np.ndarray) -> tuple:
@@ -61,17 +74,13 @@ def run_window_jobs(jobs: Sequence[WindowJob], n_slots: int | None = None) -> No
     todo = [job for job in jobs if job.status is None]
     if not todo:
         return
-    first = todo[0].args
-    if len(todo) == 1 or len(first) != _N_ARGS:
-        for job in todo:
-            job.run()
+    if len(todo) == 1:
+        todo[0].run()
         return
-    kinds = [_array_kind(first[i]) for i in _ARRAY_ARGS]
+    kinds = [_array_kind(todo[0].args[i]) for i in _ARRAY_ARGS]
     batch = [todo[0]]
     for job in todo[1:]:
-        if len(job.args) == _N_ARGS and all(
-            _array_kind(job.args[i]) == kind for i, kind in zip(_ARRAY_ARGS, kinds, strict=True)
-        ):
+        if all(_array_kind(job.args[i]) == kind for i, kind in zip(_ARRAY_ARGS, kinds, strict=True)):
             batch.append(job)
         else:
             job.run()
@@ -96,9 +105,7 @@ def run_window_jobs(jobs: Sequence[WindowJob], n_slots: int | None = None) -> No
     for i in _BOOL_ARGS:
         packed[i] = np.array(columns[i], dtype=np.bool_)
     status = np.zeros(n, dtype=np.int64)
-    from ecvt_gym.dynamics._kernels import integrate_stretches
-
-    integrate_stretches(active, *packed, status)
+    _dynamics_kernels().integrate_stretches(active, *packed, status)
     codes = status.tolist()
     for slot, job in zip(slots, batch, strict=True):
         job.status = int(codes[slot])
