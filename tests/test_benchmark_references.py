@@ -49,6 +49,8 @@ from ecvt_gym.dynamics._layout import (  # noqa: E402
     S_X,
     STAGE_DT_DPHASE,
     STAGE_FORCE_X,
+    STAGE_HALF_BACKLASH,
+    STAGE_HALF_BACKLASH_RATE,
     STAGE_K_COAST,
     STAGE_K_DRIVE,
     STAGE_Q_E,
@@ -146,6 +148,8 @@ def test_specification_rhs_equals_the_kernels_force_law(model: GearDynamics, zon
             STAGE_Q_G: q_g,
             STAGE_Q_E: q_e,
             STAGE_FORCE_X: force_x,
+            STAGE_HALF_BACKLASH: p[P_HALF_BACKLASH],
+            STAGE_HALF_BACKLASH_RATE: 0.0,
         }
         for index, value in block.items():
             stage[N_STAGE_VALUES + index] = value

@@ -72,7 +72,15 @@ P_TEETH_P = 18  # pinion tooth count z_p: mesh frequency f_mesh = z_p n_p / 60
 P_DIVERGENCE_BOUND = 19  # |x| above this (m) is reported as divergence
 P_LYAP_LENGTH = 20  # length scale of the Lyapunov distance (m); velocities are scaled by it times omega_mesh
 P_GAP_DAMPING = 21  # share of the mesh damping kept while the teeth are apart (0: contact only, 1: always)
-N_PARAM = 22
+P_EXCITATION_CYCLES = 22  # 0: the STE is the sinusoid above; n >= 1: the excitation table spans n mesh cycles
+N_PARAM = 23
+
+# --- excitation table: the teeth-driven STE and half backlash over the error period (rows, see force_law) ----
+EXC_STE = 0  # flank-mean unloaded transmission error e_m = (e_d + e_c) / 2 along the tooth normal (m)
+EXC_STE_RATE = 1  # de_m/dphase (m per mesh cycle)
+EXC_HALF_BACKLASH = 2  # effective half backlash b + (u_d + u_c) / 2 (m): the flanks' unloaded TE widens it
+EXC_HALF_BACKLASH_RATE = 3  # its rate per mesh cycle (m per cycle)
+N_EXC_ROWS = 4
 
 # --- statistics of one stretch ------------------------------------------------------------------------------
 ST_DTE_SHIFT = (
@@ -126,11 +134,14 @@ STAGE_Q_P = 5  # dt/dphase / m_p
 STAGE_Q_G = 6  # dt/dphase / m_g
 STAGE_Q_E = 7  # dt/dphase / m_e
 STAGE_FORCE_X = 8  # T / r_bp (N)
-N_STAGE_VALUES = 9
+STAGE_HALF_BACKLASH = 9  # half backlash b at the stage phase (m): constant, or from the excitation table
+STAGE_HALF_BACKLASH_RATE = 10  # db/dt (m/s)
+N_STAGE_VALUES = 11
 #: stage blocks of an event split: step start, middle of sub-step a, the event, middle of sub-step b, step end
 N_SPLIT_BLOCKS = 5
 
 # --- contact zones of the mesh deflection delta, and the zone lock of the force law -----------------------
+# (b is the stage's half backlash: a constant with the sinusoidal STE, phase-dependent when teeth drive)
 ZONE_DRIVE = 1  # delta > b: drive-flank contact
 ZONE_APART = 0  # |delta| <= b: teeth apart (only the gap share of the mesh damping acts)
 ZONE_BACK = -1  # delta < -b: back-flank (coast) contact

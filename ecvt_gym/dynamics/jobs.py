@@ -34,7 +34,9 @@ class StretchJob:
     Inputs (SI units, mesh phase in cycles): ``state`` (N_STATE,), the start state, overwritten with the
     final state; ``phase0``, ``time0_s``; ``n_transient`` discarded and ``n_record`` recorded mesh periods;
     ``steps_per_period`` RK4 steps per mesh period; ``params`` the packed parameter vector (``P_*``);
-    ``stiffness_table`` (n_torque, n_phase) and ``ln_torque_grid`` (n_torque,) the TVMS table (N/m);
+    ``stiffness_table`` (n_torque, 2 n_phase) both flanks' mesh stiffness (N/m; the layout of
+    :mod:`ecvt_gym.dynamics.kernels.stages`) and ``ln_torque_grid`` (n_torque,) its torque rows; ``excitation``
+    (N_EXC_ROWS, n) the teeth-driven STE and half backlash (not read with the sinusoidal STE);
     ``speed_bp_rpm`` and ``torque_bp_nm`` the breakpoints of pinion speed and torque spread uniformly in
     phase over the stretch; ``trajectory_every`` (0: no trajectory); ``lyapunov``; ``lyapunov_d0`` the twin
     distance.  Outputs: ``poincare`` (n_record, N_STATE), ``trajectory`` and ``trajectory_time_s``,
@@ -52,6 +54,7 @@ class StretchJob:
     params: np.ndarray
     stiffness_table: np.ndarray
     ln_torque_grid: np.ndarray
+    excitation: np.ndarray
     speed_bp_rpm: np.ndarray
     torque_bp_nm: np.ndarray
     trajectory_every: int
@@ -76,6 +79,7 @@ class StretchJob:
             self.params,
             self.stiffness_table,
             self.ln_torque_grid,
+            self.excitation,
             self.speed_bp_rpm,
             self.torque_bp_nm,
             self.trajectory_every,
@@ -135,11 +139,11 @@ class StretchJob:
 
 
 # positions of the kernel's arguments (see StretchJob.kernel_arguments), by kind, for the batched call
-_ARRAY_ARGS = (0, 6, 7, 8, 9, 10, 14, 15, 16, 17)
-_FLOAT_ARGS = (1, 2, 13)
-_INT_ARGS = (3, 4, 5, 11)
-_BOOL_ARGS = (12,)
-_N_ARGS = 18
+_ARRAY_ARGS = (0, 6, 7, 8, 9, 10, 11, 15, 16, 17, 18)
+_FLOAT_ARGS = (1, 2, 14)
+_INT_ARGS = (3, 4, 5, 12)
+_BOOL_ARGS = (13,)
+_N_ARGS = 19
 
 
 def _array_kind(a: np.ndarray) -> tuple:

@@ -33,6 +33,7 @@ from ._layout import (
     P_C_Z_P,
     P_COS_BETA_B,
     P_DIVERGENCE_BOUND,
+    P_EXCITATION_CYCLES,
     P_GAP_DAMPING,
     P_HALF_BACKLASH,
     P_K_Y_G,
@@ -53,6 +54,7 @@ from ._layout import (
     S_Z_G,
     S_Z_P,
 )
+from .excitation import MeshExcitation, mesh_excitation
 from .jobs import StretchJob
 from .parameters import DynamicParameters
 from .results import IntegrationError, StretchResult
@@ -73,38 +75,6 @@ MAX_TORQUE_NM = 100_000.0
 MAX_PERIODS = 50_000_000
 
 
-def _table_from_stiffness(stiffness: Any) -> tuple[np.ndarray, np.ndarray]:
-    """(table, ln_torque_grid) from a MeshStiffness, a (table, ln_torque_grid) pair or a constant in N/m."""
-    if hasattr(stiffness, "table_n_per_m") and hasattr(stiffness, "ln_torque_grid"):
-        table = np.asarray(stiffness.table_n_per_m, dtype=np.float64)
-        grid = np.asarray(stiffness.ln_torque_grid, dtype=np.float64)
-    elif isinstance(stiffness, tuple) and len(stiffness) == 2:
-        table = check_finite_array("stiffness table", stiffness[0], ndim=2)
-        grid = check_finite_array("stiffness ln_torque_grid", stiffness[1], ndim=1)
-    elif isinstance(stiffness, (int, float, np.floating, np.integer)) and not isinstance(stiffness, bool):
-        k = check_range("stiffness", stiffness, 1.0e6, 1.0e11, unit="N/m", low_inclusive=False)
-        table = np.full((1, 1), k)
-        grid = np.zeros(1)
-    else:
-        raise TypeError(
-            "stiffness must be a MeshStiffness, a (table_n_per_m, ln_torque_grid) pair or a constant mesh "
-            f"stiffness in N/m, got {type(stiffness).__name__}"
-        )
-    table = np.ascontiguousarray(table, dtype=np.float64)
-    grid = np.ascontiguousarray(grid, dtype=np.float64)
-    if table.ndim != 2 or table.shape[1] < 1:
-        raise ValueError(f"stiffness table must be 2-D (n_torque, n_phase), got shape {table.shape}")
-    if grid.shape != (table.shape[0],):
-        raise ValueError(
-            f"ln_torque_grid must have {table.shape[0]} entries (one per table row), got {grid.shape}"
-        )
-    if not np.all(np.isfinite(table)) or np.any(table <= 0.0):
-        raise ValueError("stiffness table must be finite and > 0 N/m everywhere")
-    if grid.size > 1 and np.any(np.diff(grid) <= 0.0):
-        raise ValueError("ln_torque_grid must be strictly increasing")
-    return table, grid
-
-
 class GearDynamics:
     """The 6-DOF helical gear pair with backlash, reduced to the DTE coordinate (MODEL.md section 5).
 
@@ -112,9 +82,12 @@ class GearDynamics:
         geometry is read: base radii, base helix angle and transverse base pitch (the pinion tooth count
         follows from them).
     :param params: :class:`DynamicParameters` (default: ``DynamicParameters()``).
-    :param stiffness: mesh stiffness along the tooth normal: a :class:`ecvt_gym.gear.MeshStiffness` (default:
-        ``MeshStiffness(gear)``), a ``(table_n_per_m, ln_torque_grid)`` pair in the layout of
-        :mod:`ecvt_gym.gear._mesh_stiffness_kernel`, or a constant in N/m.
+    :param stiffness: the mesh's stiffness and excitation (:mod:`ecvt_gym.dynamics.excitation`): a
+        :class:`ecvt_gym.gear.LoadedContact` (the teeth drive the excitation: each flank's loaded-contact
+        stiffness, unloaded transmission error and backlash), or the slice TVMS with the imposed sinusoidal
+        STE of ``params``: a :class:`ecvt_gym.gear.MeshStiffness` (default: ``MeshStiffness(gear)``), a
+        ``(table_n_per_m, ln_torque_grid)`` pair in the layout of :mod:`ecvt_gym.gear._mesh_stiffness_kernel`,
+        or a constant in N/m.
     :param steps_per_period: RK4 steps per mesh period; None (default) picks them per stretch from the fastest
         linearised mode: ``max(64, ceil(32 f_max / f_mesh_min))`` (see docs/dynamics.md).
     """
@@ -150,9 +123,13 @@ class GearDynamics:
         self.gear = gear
         self.params = params
         self.stiffness = stiffness
-        self.table_n_per_m, self.ln_torque_grid = _table_from_stiffness(stiffness)
+        #: the mesh excitation: ``excitation.kind`` is "teeth" or "sinusoid"
+        self.excitation: MeshExcitation = mesh_excitation(stiffness, params.half_backlash_m)
+        #: drive-flank mesh stiffness (n_torque, n_phase) along the tooth normal (N/m) and its ln|T| grid
+        self.table_n_per_m = self.excitation.drive_table_n_per_m
+        self.ln_torque_grid = self.excitation.ln_torque_grid
         self._row_means = self.table_n_per_m.mean(axis=1)
-        self._k_min = float(self.table_n_per_m.min())
+        self._k_min = float(self.excitation.flank_table_n_per_m.min())
         self.base_radius_pinion_m = check_range("base_radius_pinion_m", geo.base_radius_pinion_m, 0.0, 10.0)
         self.base_radius_gear_m = check_range("base_radius_gear_m", geo.base_radius_gear_m, 0.0, 10.0)
         self.base_helix_angle_rad = check_range("base_helix_angle_rad", geo.base_helix_angle_rad, 0.0, 1.4)
@@ -173,7 +150,7 @@ class GearDynamics:
         #: equivalent mass of the DTE coordinate, m_e = I_p I_g / (I_p r_bg^2 + I_g r_bp^2) (kg)
         self.equivalent_mass_kg = i_p * i_g / (i_p * r_g**2 + i_g * r_p**2)
         self._base_vector = self._pack_fixed()
-        k_max = float(self.table_n_per_m.max())
+        k_max = float(self.excitation.flank_table_n_per_m.max())
         #: highest natural frequency of the linearised model at the table's largest stiffness (Hz)
         self.fastest_mode_hz = float(self.natural_frequencies_hz(k_max)[-1])
         #: largest |pinion torque| the model accepts (N m): the top of a torque-dependent stiffness table
@@ -187,7 +164,7 @@ class GearDynamics:
     def __repr__(self) -> str:
         return (
             f"GearDynamics(z_p={self.pinion_teeth}, m_e={self.equivalent_mass_kg:.4g} kg, "
-            f"table={self.table_n_per_m.shape}, fastest mode {self.fastest_mode_hz:.0f} Hz, "
+            f"excitation={self.excitation.kind!r}, table={self.table_n_per_m.shape}, fastest mode {self.fastest_mode_hz:.0f} Hz, "
             f"params={self.params})"
         )
 
@@ -299,7 +276,9 @@ class GearDynamics:
         v[P_STE_PHASE] = p.ste_phase_rad
         v[P_TEETH_P] = float(self.pinion_teeth)
         v[P_GAP_DAMPING] = 1.0 if p.mesh_damping_in_separation else 0.0
-        v[P_LYAP_LENGTH] = max(p.half_backlash_m, p.ste_amplitude_m, 1.0e-6)
+        ex = self.excitation
+        v[P_EXCITATION_CYCLES] = float(ex.n_cycles)
+        v[P_LYAP_LENGTH] = max(ex.half_backlash_bound_m(p), ex.ste_bound_m(p), 1.0e-6)
         return v
 
     def packed_parameters(self, torque_nm: float | np.ndarray) -> np.ndarray:
@@ -313,14 +292,18 @@ class GearDynamics:
         v = self._base_vector.copy()
         v[P_C_MESH] = self.mesh_damping_n_s_per_m(float(abs_torques.sum()) / abs_torques.size)
         x_static = abs(float(self._static_coordinates(float(abs_torques.max()), self._k_min, 0.0)[S_X]))
+        ex = self.excitation
         v[P_DIVERGENCE_BOUND] = 1.0e3 * (
-            self.params.half_backlash_m + self.params.ste_amplitude_m + x_static + 1e-6
+            ex.half_backlash_bound_m(self.params) + ex.ste_bound_m(self.params) + x_static + 1e-6
         )
         return v
 
     # ----- statics ------------------------------------------------------------------------------------------
-    def _static_coordinates(self, torque_nm: float, k_mesh: float, ste_m: float) -> np.ndarray:
+    def _static_coordinates(
+        self, torque_nm: float, k_mesh: float, ste_m: float, half_backlash_m: float | None = None
+    ) -> np.ndarray:
         p = self.params
+        b = p.half_backlash_m if half_backlash_m is None else half_backlash_m
         sb, cb = math.sin(self.base_helix_angle_rad), math.cos(self.base_helix_angle_rad)
         f_n = torque_nm / (self.base_radius_pinion_m * cb)  # normal mesh force from m_e x'' = 0
         q = np.zeros(N_STATE)
@@ -328,7 +311,7 @@ class GearDynamics:
         q[S_Z_P] = -f_n * cb / p.pinion_bearing_radial_stiffness_n_per_m
         q[S_Y_G] = f_n * sb / p.gear_bearing_axial_stiffness_n_per_m
         q[S_Z_G] = f_n * cb / p.gear_bearing_radial_stiffness_n_per_m
-        delta = math.copysign(p.half_backlash_m, torque_nm) + f_n / k_mesh if torque_nm != 0.0 else 0.0
+        delta = math.copysign(b, torque_nm) + f_n / k_mesh if torque_nm != 0.0 else 0.0
         q[S_X] = (delta + ste_m - (q[S_Z_P] - q[S_Z_G]) * cb - (q[S_Y_P] - q[S_Y_G]) * sb) / cb
         return q
 
@@ -340,11 +323,9 @@ class GearDynamics:
         :param phases: mesh phases (cycles).
         """
         t = self._check_torque("torque_nm", torque_nm)
-        p = self.params
         out = np.empty(len(phases))
         for i, ph in enumerate(phases):
-            e = p.ste_amplitude_m * math.sin(2.0 * math.pi * ph + p.ste_phase_rad)
-            out[i] = self._static_coordinates(t, self._stiffness_at(ph, t), e)[S_X]
+            out[i] = self.static_state(t, float(ph))[S_X]
         return out
 
     def _check_torque(self, name: str, torque_nm: Any) -> float:
@@ -365,16 +346,19 @@ class GearDynamics:
         else:
             ph = check_finite("phase", phase)
             k = self._stiffness_at(ph, t)
-            p = self.params
-            e = p.ste_amplitude_m * math.sin(2.0 * math.pi * ph + p.ste_phase_rad)
+            e, b = self.excitation.ste_and_half_backlash_m(ph, self.params)
+            return self._static_coordinates(t, k, e, b)
         return self._static_coordinates(t, k, e)
 
     def _stiffness_at(self, phase: float, torque_nm: float) -> float:
+        """The loaded flank's stiffness (the coast flank's for torque < 0) at a phase (N/m)."""
         from ..gear._mesh_stiffness_kernel import mesh_stiffness_interp
 
-        return float(
-            mesh_stiffness_interp(self.table_n_per_m, self.ln_torque_grid, phase, abs(torque_nm), False)
-        )
+        flanks = self.excitation.flank_table_n_per_m
+        n = flanks.shape[1] // 2
+        coast = torque_nm < 0.0
+        table = flanks[:, n:] if coast else flanks[:, :n]
+        return float(mesh_stiffness_interp(table, self.ln_torque_grid, phase, abs(torque_nm), coast))
 
     # ----- integration ------------------------------------------------------------------------------------
     def steps_for_speed(self, speed_rpm: float) -> int:
@@ -446,8 +430,9 @@ class GearDynamics:
             n_record=n_periods,
             steps_per_period=n_steps,
             params=self.packed_parameters(torques),
-            stiffness_table=self.table_n_per_m,
+            stiffness_table=self.excitation.flank_table_n_per_m,
             ln_torque_grid=self.ln_torque_grid,
+            excitation=self.excitation.table,
             speed_bp_rpm=speeds,
             torque_bp_nm=torques,
             trajectory_every=trajectory_every,

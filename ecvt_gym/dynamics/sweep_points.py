@@ -99,11 +99,17 @@ def run_sweep_points(
     models = [model] * n_points if point_models is None else list(point_models)
     if len(models) != n_points:
         raise ValueError(f"point_models must hold one model per point ({n_points}), got {len(models)}")
+    ex = model.excitation
     for m in models:
-        if m.table_n_per_m is not model.table_n_per_m and not np.array_equal(
-            m.table_n_per_m, model.table_n_per_m
+        other = m.excitation
+        if other is not ex and not (
+            np.array_equal(other.flank_table_n_per_m, ex.flank_table_n_per_m)
+            and np.array_equal(other.table, ex.table)
+            and other.n_cycles == ex.n_cycles
         ):
-            raise ValueError("point_models must share the sweeping model's mesh stiffness table")
+            raise ValueError(
+                "point_models must share the sweeping model's mesh stiffness table and excitation"
+            )
     rows = [np.asarray(b, dtype=np.int64).ravel() for b in branches]
     if not rows or any(r.size == 0 for r in rows):
         raise ValueError("branches must be a non-empty list of non-empty point index lists")
@@ -166,8 +172,9 @@ def run_sweep_points(
             transient,
             n_record,
             bool(continuation),
-            model.table_n_per_m,
+            ex.flank_table_n_per_m,
             model.ln_torque_grid,
+            ex.table,
             bool(lyapunov),
             LYAPUNOV_D0,
             poincare,

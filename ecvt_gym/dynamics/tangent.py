@@ -132,6 +132,7 @@ def tangent_map(
         job.params,
         job.stiffness_table,
         job.ln_torque_grid,
+        job.excitation,
         float(job.speed_bp_rpm[0]),
         float(job.torque_bp_nm[0]),
         bool(orthonormalise),

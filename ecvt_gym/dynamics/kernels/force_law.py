@@ -5,13 +5,30 @@ Reduced to the DTE coordinate (``'`` is d/dt, ``s_b, c_b`` = sin, cos of the bas
     m_p y_p'' + c_py y_p' + k_py y_p = -F_n s_b       m_g y_g'' + c_gy y_g' + k_gy y_g = +F_n s_b
     m_p z_p'' + c_pz z_p' + k_pz z_p = -F_n c_b       m_g z_g'' + c_gz z_g' + k_gz z_g = +F_n c_b
     m_e x'' + F_n c_b = T / r_bp
-    delta = (x + z_p - z_g) c_b + (y_p - y_g) s_b - e(phi),   e = e_a sin(2 pi phi + phi_e)
-    F_n = k_m(phi, |T|, delta < 0) f(delta) + c_m delta' [|delta| > b],   f(d) = d - clip(d, -b, b)
+    delta = (x + z_p - z_g) c_b + (y_p - y_g) s_b - e(phi)
+    F_n = k_m(phi, |T|, delta < 0) f(delta) + c_m f(delta)' [|delta| > b(phi)],   f(d) = d - clip(d, -b, b)
 
 ``delta`` is the mesh deflection along the tooth normal (the static transmission error ``e`` included), ``b``
 the half backlash.  The backlash dead zone ``f`` is written branch-free; while the teeth are apart only the
-share ``P_GAP_DAMPING`` of the mesh damping acts.  The contact zone of ``delta`` (:func:`contact_zone`:
-drive flank, apart, back flank) selects the flank whose TVMS acts (the coast flank's for ``delta < 0``).
+share ``P_GAP_DAMPING`` of the mesh damping acts (on delta').  The contact zone of ``delta``
+(:func:`contact_zone`: drive flank, apart, back flank) selects the flank whose stiffness acts (the coast
+flank's for ``delta < 0``).
+
+**Two excitations** (:func:`excitation_at`).  *Sinusoid* (``P_EXCITATION_CYCLES = 0``): the imposed
+``e = e_a sin(2 pi phi + phi_e)``, ``b`` constant, ``k_m`` the slice TVMS: the paper-style model.
+*Teeth* (``P_EXCITATION_CYCLES = n >= 1``): each flank has its own unloaded transmission error from the
+micro-geometry and errors (:class:`ecvt_gym.gear.LoadedContact`), ``u_d(phi)`` on the drive flank and
+``u_c(phi)`` on the coast flank (approaches, > 0 where material is removed), over the error period of ``n``
+mesh cycles (the tooth pair in mesh is ``floor(phi) mod n``: the phase carries the tooth index).  The drive
+flank touches at ``delta_0 = b + u_d``, the coast flank at ``delta_0 = -(b + u_c)`` (``delta_0`` the
+approach without STE), so the model keeps its form with the flank-mean STE and a phase-dependent half
+backlash::
+
+    e(phi) = (u_d - u_c) / 2,      b(phi) = b + (u_d + u_c) / 2,
+
+and ``k_m`` is the secant stiffness of the loaded contact about the unloaded TE, ``F_n / (LTE - u)``: in the
+quasi-static limit the drive approach is then exactly the loaded TE at the torque.  The contact damping acts
+on the rate of the flank approach ``f(delta)'``, which includes ``b'``.
 
 The independent variable of the kernels is the mesh phase ``phi`` in mesh cycles, so :func:`rhs_stage`
 returns derivatives per mesh cycle: each time derivative times ``dt/dphase = 1 / f_mesh``, with the mass
@@ -30,6 +47,7 @@ import math
 
 from numba import njit
 
+from ...gear._mesh_stiffness_kernel import phase_cell
 from .._layout import (
     P_C_MESH,
     P_C_Y_G,
@@ -37,6 +55,7 @@ from .._layout import (
     P_C_Z_G,
     P_C_Z_P,
     P_COS_BETA_B,
+    P_EXCITATION_CYCLES,
     P_GAP_DAMPING,
     P_HALF_BACKLASH,
     P_K_Y_G,
@@ -56,8 +75,14 @@ from .._layout import (
     S_Y_P,
     S_Z_G,
     S_Z_P,
+    EXC_HALF_BACKLASH,
+    EXC_HALF_BACKLASH_RATE,
+    EXC_STE,
+    EXC_STE_RATE,
     STAGE_DT_DPHASE,
     STAGE_FORCE_X,
+    STAGE_HALF_BACKLASH,
+    STAGE_HALF_BACKLASH_RATE,
     STAGE_K_COAST,
     STAGE_K_DRIVE,
     STAGE_Q_E,
@@ -86,10 +111,34 @@ def mesh_deflection(s, ste_m, cos_beta_b, sin_beta_b):
 
 
 @njit(cache=True, nogil=True)
-def mesh_deflection_at_phase(s, phase, p):
-    """Mesh deflection delta (m) of state ``s`` at mesh ``phase`` (cycles), the STE from its sinusoid."""
-    e = p[P_STE_AMPLITUDE] * math.sin(TWO_PI * phase + p[P_STE_PHASE])
-    return mesh_deflection(s, e, p[P_COS_BETA_B], p[P_SIN_BETA_B])
+def excitation_at(phase, p, excitation):
+    """The excitation at mesh ``phase`` (cycles): ``(e, de/dphase, b, db/dphase)`` in m and m per cycle.
+
+    :param excitation: float64 (N_EXC_ROWS, n) the teeth-driven table over ``p[P_EXCITATION_CYCLES]`` mesh
+        cycles (periodic, linear between columns); with ``P_EXCITATION_CYCLES = 0`` (any shape, not read) the
+        sinusoid of ``P_STE_AMPLITUDE``, ``P_STE_PHASE`` and the constant ``P_HALF_BACKLASH``.
+    """
+    n_cycles = p[P_EXCITATION_CYCLES]
+    if n_cycles == 0.0:
+        angle = TWO_PI * phase + p[P_STE_PHASE]
+        amp = p[P_STE_AMPLITUDE]
+        return amp * math.sin(angle), amp * TWO_PI * math.cos(angle), p[P_HALF_BACKLASH], 0.0
+    j0, j1, fp = phase_cell(phase / n_cycles, excitation.shape[1], False)
+    gp = 1.0 - fp
+    return (
+        gp * excitation[EXC_STE, j0] + fp * excitation[EXC_STE, j1],
+        gp * excitation[EXC_STE_RATE, j0] + fp * excitation[EXC_STE_RATE, j1],
+        gp * excitation[EXC_HALF_BACKLASH, j0] + fp * excitation[EXC_HALF_BACKLASH, j1],
+        gp * excitation[EXC_HALF_BACKLASH_RATE, j0] + fp * excitation[EXC_HALF_BACKLASH_RATE, j1],
+    )
+
+
+@njit(cache=True, nogil=True)
+def mesh_deflection_at_phase(s, phase, p, excitation):
+    """Mesh deflection delta (m) of state ``s`` at mesh ``phase`` (cycles) and the half backlash b (m) there,
+    the STE and b from :func:`excitation_at`."""
+    e, _, b, _ = excitation_at(phase, p, excitation)
+    return mesh_deflection(s, e, p[P_COS_BETA_B], p[P_SIN_BETA_B]), b
 
 
 @njit(cache=True, nogil=True)
@@ -104,36 +153,48 @@ def contact_zone(delta, half_backlash):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def contact_force(delta, delta_rate, k_drive, k_coast, p, zone_lock):
+def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     """Normal mesh force ``F_n`` (N) and the contact deflection ``f(delta)`` (m) at the mesh deflection
-    ``delta`` (m) and its rate ``delta_rate`` (m/s) with both flanks' stiffness (N/m): the force law of the
-    module docstring, the one definition the right-hand side and the recorded statistics share.
+    ``delta`` (m) and its rate ``delta_rate`` (m/s) with both flanks' stiffness (N/m) and the half backlash
+    ``b`` (m) and its rate ``b_rate`` (m/s) at the phase: the force law of the module docstring, the one
+    definition the right-hand side and the recorded statistics share.
 
     ``f(delta) = delta - clip(delta, -b, b)`` is the elastic approach of the flanks in contact: the mesh
     deflection less the backlash datum (``delta - b`` on the drive flank, ``delta + b`` on the coast flank,
-    0 with the teeth apart); the static transmission error is already inside ``delta``.
+    0 with the teeth apart); the static transmission error is already inside ``delta``.  The contact damping
+    acts on its rate (``delta' -/+ b'``), the gap damping on ``delta'``.
 
     :param zone_lock: as in :func:`rhs_stage`.
     :return: ``(f_normal, f_delta)``.
     """
-    b = p[P_HALF_BACKLASH]
     if zone_lock == ZONE_AUTO:
         f_delta = delta - min(max(delta, -b), b)
-        damping_share = 1.0 if f_delta != 0.0 else p[P_GAP_DAMPING]
+        if f_delta > 0.0:
+            approach_rate = delta_rate - b_rate
+            damping_share = 1.0
+        elif f_delta < 0.0:
+            approach_rate = delta_rate + b_rate
+            damping_share = 1.0
+        else:
+            approach_rate = delta_rate
+            damping_share = p[P_GAP_DAMPING]
         k_mesh = k_coast if delta < 0.0 else k_drive
     elif zone_lock == ZONE_DRIVE:
         f_delta = delta - b
+        approach_rate = delta_rate - b_rate
         damping_share = 1.0
         k_mesh = k_drive
     elif zone_lock == ZONE_BACK:
         f_delta = delta + b
+        approach_rate = delta_rate + b_rate
         damping_share = 1.0
         k_mesh = k_coast
     else:
         f_delta = 0.0
+        approach_rate = delta_rate
         damping_share = p[P_GAP_DAMPING]
         k_mesh = k_drive
-    return k_mesh * f_delta + p[P_C_MESH] * delta_rate * damping_share, f_delta
+    return k_mesh * f_delta + p[P_C_MESH] * approach_rate * damping_share, f_delta
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -154,7 +215,16 @@ def mesh_force(s, stage, o, p, zone_lock):
     sb = p[P_SIN_BETA_B]
     delta = mesh_deflection(s, stage[o + STAGE_STE], cb, sb)
     delta_rate = mesh_deflection_rate(s, stage[o + STAGE_STE_RATE], cb, sb)
-    return contact_force(delta, delta_rate, stage[o + STAGE_K_DRIVE], stage[o + STAGE_K_COAST], p, zone_lock)
+    return contact_force(
+        delta,
+        delta_rate,
+        stage[o + STAGE_K_DRIVE],
+        stage[o + STAGE_K_COAST],
+        stage[o + STAGE_HALF_BACKLASH],
+        stage[o + STAGE_HALF_BACKLASH_RATE],
+        p,
+        zone_lock,
+    )
 
 
 @njit(cache=True, nogil=True, inline="always")

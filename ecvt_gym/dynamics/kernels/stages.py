@@ -6,10 +6,18 @@ linear in phase, their breakpoints spread uniformly over the whole stretch (tran
 sees one constant value.
 
 **The half-step grid.**  At a fixed step ``h = 1/n_steps`` in mesh phase every RK4 stage of an unsplit step
-falls on the grid ``phase0 + m h/2``, periodic with ``2 n_steps`` points per mesh period.  The STE (e,
-de/dphase) is tabulated there once per stretch (:func:`tabulate_ste_grid`), and both flanks' TVMS once per
-run of mesh periods at one constant torque (:func:`tabulate_stiffness_grid`, on the table row blended once at
-that torque).  The values the stages need then come from index loads that do not depend on the state: the
+falls on the grid ``phase0 + m h/2``, ``2 n_steps`` points per mesh period.  The excitation (STE e,
+de/dphase, half backlash b, db/dphase; :func:`.force_law.excitation_at`) is tabulated there
+(:func:`tabulate_ste_grid`) once per stretch when it repeats every mesh cycle, else once per mesh period (the
+teeth-driven excitation of tooth-indexed errors spans several cycles); both flanks' stiffness once per run
+of mesh periods at one constant torque (:func:`tabulate_stiffness_grid`, on the table row blended once at
+that torque).
+
+**The stiffness table** the kernels read is ``(n_torque, 2 n_phase)``: columns ``[0, n_phase)`` the drive
+flank at the mesh phase, ``[n_phase, 2 n_phase)`` the coast flank read at the mirrored phase
+(:func:`ecvt_gym.gear._mesh_stiffness_kernel.phase_cell` with ``coast=True``).  The slice TVMS stores the same
+table twice (one flank mirrors the other); the loaded contact stores the coast flank's own secant
+stiffness, pre-mirrored.  The values the stages need then come from index loads that do not depend on the state: the
 out-of-order core has them ready before the dependency chain of the step needs them, and the flank is
 selected after delta (no lookup waits for it).
 
@@ -33,8 +41,7 @@ from .._layout import (
     N_SPLIT_BLOCKS,
     N_STAGE_VALUES,
     P_BASE_RADIUS_P,
-    P_STE_AMPLITUDE,
-    P_STE_PHASE,
+    P_EXCITATION_CYCLES,
     P_TEETH_P,
     PERIOD_DT_DPHASE,
     PERIOD_F_MESH,
@@ -49,6 +56,8 @@ from .._layout import (
     PERIOD_TORQUE_CONSTANT,
     STAGE_DT_DPHASE,
     STAGE_FORCE_X,
+    STAGE_HALF_BACKLASH,
+    STAGE_HALF_BACKLASH_RATE,
     STAGE_K_COAST,
     STAGE_K_DRIVE,
     STAGE_Q_E,
@@ -57,7 +66,7 @@ from .._layout import (
     STAGE_STE,
     STAGE_STE_RATE,
 )
-from .force_law import TWO_PI
+from .force_law import excitation_at
 
 
 @njit(cache=True, nogil=True)
@@ -124,12 +133,15 @@ def blend_torque_row(table, ln_torque_grid, torque_abs_nm, out_row):
 
 @njit(cache=True, nogil=True, inline="always")
 def flank_pair(table, n_phase, i0, ft, phase):
-    """Drive and coast TVMS at ``phase`` from table rows ``i0``, ``i0 + 1`` blended by ``ft`` (the arithmetic
-    of :func:`mesh_stiffness_interp`, the torque coordinate found once for both flanks)."""
+    """Drive and coast stiffness at ``phase`` from table rows ``i0``, ``i0 + 1`` blended by ``ft`` (the
+    arithmetic of :func:`mesh_stiffness_interp`, the torque coordinate found once for both flanks); ``n_phase``
+    columns per flank (the module docstring's table layout)."""
     out = 0.0
     coast_value = 0.0
     for flank in range(2):
         j0, j1, fp = phase_cell(phase, n_phase, flank == 1)
+        j0 += flank * n_phase
+        j1 += flank * n_phase
         if table.shape[0] == 1:
             k = table[0, j0] * (1.0 - fp) + table[0, j1] * fp
         else:
@@ -146,16 +158,23 @@ def flank_pair(table, n_phase, i0, ft, phase):
 
 
 @njit(cache=True, nogil=True)
-def tabulate_ste_grid(phase0, n_steps, p, grid_ste):
-    """STE on the half-step grid: ``grid_ste[0, m] = e``, ``grid_ste[1, m] = de/dphase`` (m per cycle) at
-    phase ``phase0 + m / (2 n_steps)``, ``m = 0 .. 2 n_steps - 1``."""
-    amp = p[P_STE_AMPLITUDE]
-    amp_rate = amp * TWO_PI
+def tabulate_ste_grid(phase0, n_steps, p, excitation, grid_ste):
+    """Excitation on the half-step grid of the mesh period from ``phase0``: ``grid_ste[:, m]`` = (e,
+    de/dphase, b, db/dphase) (m, m per cycle) at phase ``phase0 + m / (2 n_steps)``, ``m = 0 .. 2 n_steps``
+    (:func:`.force_law.excitation_at`; ``grid_ste`` is (4, 2 n_steps + 1)).  An excitation that repeats every
+    mesh cycle gets its last column copied from the first (the same point one period on)."""
     half = 0.5 / n_steps
-    for m in range(2 * n_steps):
-        angle = TWO_PI * (phase0 + m * half) + p[P_STE_PHASE]
-        grid_ste[0, m] = amp * math.sin(angle)
-        grid_ste[1, m] = amp_rate * math.cos(angle)
+    n = 2 * n_steps
+    last = n if p[P_EXCITATION_CYCLES] > 1.0 else n - 1
+    for m in range(last + 1):
+        e, e_rate, b, b_rate = excitation_at(phase0 + m * half, p, excitation)
+        grid_ste[0, m] = e
+        grid_ste[1, m] = e_rate
+        grid_ste[2, m] = b
+        grid_ste[3, m] = b_rate
+    if last < n:
+        for r in range(4):
+            grid_ste[r, n] = grid_ste[r, 0]
 
 
 @njit(cache=True, nogil=True)
@@ -174,7 +193,7 @@ def tabulate_stiffness_grid(
         blend_torque_row(table, ln_torque_grid, torque_abs_nm, row_table)
         row_grid[0] = 0.0
         tab = row_table
-    n_phase = tab.shape[1]
+    n_phase = tab.shape[1] // 2
     half = 0.5 / n_steps
     for m in range(2 * n_steps):
         ph = phase0 + m * half
@@ -222,27 +241,30 @@ def stage_constants(stage, period_values):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _grid_stage(stage, o, m, mk, f_mesh, grid_ste, grid_k):
+    """Phase entries of stage block ``o`` from excitation column ``m`` and stiffness column ``mk``."""
+    stage[o + STAGE_STE] = grid_ste[0, m]
+    stage[o + STAGE_STE_RATE] = grid_ste[1, m] * f_mesh
+    stage[o + STAGE_HALF_BACKLASH] = grid_ste[2, m]
+    stage[o + STAGE_HALF_BACKLASH_RATE] = grid_ste[3, m] * f_mesh
+    stage[o + STAGE_K_DRIVE] = grid_k[0, mk]
+    stage[o + STAGE_K_COAST] = grid_k[1, mk]
+
+
+@njit(cache=True, nogil=True, inline="always")
 def stage_inputs_constant(stage, j, n_steps, f_mesh, grid_ste, grid_k):
     """Phase entries of the stage inputs of step ``j`` at constant speed and torque (grid loads only; the
-    other entries were set once for the period by :func:`stage_constants`)."""
+    other entries were set once for the period by :func:`stage_constants`).
+
+    The excitation grid has ``2 n_steps + 1`` columns (its last one is the next period's start); the
+    stiffness grid repeats every mesh cycle (``2 n_steps`` columns, periodic).
+    """
     m0 = 2 * j
     m2 = m0 + 2
-    if m2 >= 2 * n_steps:
-        m2 = 0
-    stage[STAGE_STE] = grid_ste[0, m0]
-    stage[STAGE_STE_RATE] = grid_ste[1, m0] * f_mesh
-    stage[STAGE_K_DRIVE] = grid_k[0, m0]
-    stage[STAGE_K_COAST] = grid_k[1, m0]
-    o = N_STAGE_VALUES
-    stage[o + STAGE_STE] = grid_ste[0, m0 + 1]
-    stage[o + STAGE_STE_RATE] = grid_ste[1, m0 + 1] * f_mesh
-    stage[o + STAGE_K_DRIVE] = grid_k[0, m0 + 1]
-    stage[o + STAGE_K_COAST] = grid_k[1, m0 + 1]
-    o = 2 * N_STAGE_VALUES
-    stage[o + STAGE_STE] = grid_ste[0, m2]
-    stage[o + STAGE_STE_RATE] = grid_ste[1, m2] * f_mesh
-    stage[o + STAGE_K_DRIVE] = grid_k[0, m2]
-    stage[o + STAGE_K_COAST] = grid_k[1, m2]
+    mk2 = m2 if m2 < 2 * n_steps else 0
+    _grid_stage(stage, 0, m0, m0, f_mesh, grid_ste, grid_k)
+    _grid_stage(stage, N_STAGE_VALUES, m0 + 1, m0 + 1, f_mesh, grid_ste, grid_k)
+    _grid_stage(stage, 2 * N_STAGE_VALUES, m2, mk2, f_mesh, grid_ste, grid_k)
 
 
 @njit(cache=True, nogil=True)
@@ -274,25 +296,26 @@ def tabulate_period_stages(
     for q in range(2 * n_steps + 1):
         j = q // 2
         k = q - 2 * j
-        m = q if q < 2 * n_steps else 0
         fraction = (step_a + j) * inv_span + 0.5 * k * inv_span
         ph = phase0 + (step_a + j) * h + 0.5 * k * h
         o = q * N_STAGE_VALUES
-        period_stage[o + STAGE_STE] = grid_ste[0, m]
+        period_stage[o + STAGE_STE] = grid_ste[0, q]
         if period_values[PERIOD_SPEED_CONSTANT] != 0.0:
             f_mesh = period_values[PERIOD_F_MESH]
             dt_dphase = period_values[PERIOD_DT_DPHASE]
         else:
             f_mesh = p[P_TEETH_P] * ramp_value(speed_bp_rpm, fraction) / 60.0
             dt_dphase = 1.0 / f_mesh
-        period_stage[o + STAGE_STE_RATE] = grid_ste[1, m] * f_mesh
+        period_stage[o + STAGE_STE_RATE] = grid_ste[1, q] * f_mesh
+        period_stage[o + STAGE_HALF_BACKLASH] = grid_ste[2, q]
+        period_stage[o + STAGE_HALF_BACKLASH_RATE] = grid_ste[3, q] * f_mesh
         period_stage[o + STAGE_DT_DPHASE] = dt_dphase
         period_stage[o + STAGE_Q_P] = dt_dphase * period_values[PERIOD_INV_M_P]
         period_stage[o + STAGE_Q_G] = dt_dphase * period_values[PERIOD_INV_M_G]
         period_stage[o + STAGE_Q_E] = dt_dphase * period_values[PERIOD_INV_M_E]
         torque_nm = ramp_value(torque_bp_nm, fraction)
         i0, ft = torque_coordinate(ln_torque_grid, abs(torque_nm))
-        k_drive, k_coast = flank_pair(table, table.shape[1], i0, ft, ph)
+        k_drive, k_coast = flank_pair(table, table.shape[1] // 2, i0, ft, ph)
         period_stage[o + STAGE_K_DRIVE] = k_drive
         period_stage[o + STAGE_K_COAST] = k_coast
         period_stage[o + STAGE_FORCE_X] = torque_nm / p[P_BASE_RADIUS_P]
@@ -300,17 +323,18 @@ def tabulate_period_stages(
 
 # a call, not inlined: only the rare split step forms blocks on the fly (compile time, not speed)
 @njit(cache=True, nogil=True)
-def stage_block_at(out, o, phase, fraction, p, table, ln_torque_grid, speed_bp_rpm, torque_bp_nm, inv_masses):
+def stage_block_at(
+    out, o, phase, fraction, p, table, ln_torque_grid, excitation, speed_bp_rpm, torque_bp_nm, inv_masses
+):
     """Stage inputs at an off-grid phase (an inner point of an event split), into block ``o`` of ``out``.
 
-    The STE from its sinusoid, the speed and the torque from the ramps at ``fraction``, both flanks' TVMS
+    The excitation from :func:`.force_law.excitation_at`, the speed and the torque from the ramps at ``fraction``, both flanks' TVMS
     from ``table`` at the phase (one torque coordinate for both).  :func:`tabulate_period_stages` writes the
     same block with the STE from the grid; the two stay written out: a shared inlined helper made that
     tabulation loop 2x slower (measured, 37 -> 74 ns per point).
     :param inv_masses: the ``period_values`` array (``PERIOD_INV_M_*`` entries used).
     """
-    angle = TWO_PI * phase + p[P_STE_PHASE]
-    amp = p[P_STE_AMPLITUDE]
+    e, e_rate, b, b_rate = excitation_at(phase, p, excitation)
     f_mesh = p[P_TEETH_P] * ramp_value(speed_bp_rpm, fraction) / 60.0
     dt_dphase = 1.0 / f_mesh
     torque_nm = ramp_value(torque_bp_nm, fraction)
@@ -318,9 +342,11 @@ def stage_block_at(out, o, phase, fraction, p, table, ln_torque_grid, speed_bp_r
     ft = 0.0
     if table.shape[0] > 1:
         i0, ft = torque_coordinate(ln_torque_grid, abs(torque_nm))
-    k_drive, k_coast = flank_pair(table, table.shape[1], i0, ft, phase)
-    out[o + STAGE_STE] = amp * math.sin(angle)
-    out[o + STAGE_STE_RATE] = amp * TWO_PI * math.cos(angle) * f_mesh
+    k_drive, k_coast = flank_pair(table, table.shape[1] // 2, i0, ft, phase)
+    out[o + STAGE_STE] = e
+    out[o + STAGE_STE_RATE] = e_rate * f_mesh
+    out[o + STAGE_HALF_BACKLASH] = b
+    out[o + STAGE_HALF_BACKLASH_RATE] = b_rate * f_mesh
     out[o + STAGE_K_DRIVE] = k_drive
     out[o + STAGE_K_COAST] = k_coast
     out[o + STAGE_DT_DPHASE] = dt_dphase

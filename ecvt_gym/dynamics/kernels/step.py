@@ -10,7 +10,8 @@ its order.  A step whose contact zone changed (:func:`rk4_step_with_events`) is 
 :func:`split_event_step`: first on the start zone's locked force law (its smooth extension past the
 boundary), so that the cubic Hermite interpolant of delta over the step is accurate up to the crossing; if
 that trajectory does not leave the zone after all, it is the step.  Otherwise the crossing is located on the
-interpolant (:func:`hermite_crossing`, safeguarded Newton) and the step is taken as two RK4 sub-steps, each
+interpolant (:func:`hermite_crossing`, safeguarded Newton; the boundary ``+/- b`` moves with the phase when
+the teeth drive the excitation) and the step is taken as two RK4 sub-steps, each
 with its own zone's force law locked.  Their stage inputs at the step's ends are the grid's; the three inner
 points (the sub-steps' middles and the event) are formed on the fly (:func:`.stages.stage_block_at`).
 """
@@ -25,7 +26,6 @@ from .._layout import (
     N_STAGE_VALUES,
     N_STATE,
     P_COS_BETA_B,
-    P_HALF_BACKLASH,
     P_SIN_BETA_B,
     S_V_X,
     S_V_Y_G,
@@ -33,6 +33,8 @@ from .._layout import (
     S_V_Z_G,
     S_V_Z_P,
     STAGE_DT_DPHASE,
+    STAGE_HALF_BACKLASH,
+    STAGE_HALF_BACKLASH_RATE,
     STAGE_STE,
     STAGE_STE_RATE,
     ZONE_APART,
@@ -115,6 +117,50 @@ def hermite_crossing(g0, g1, m0, m1):
 
 
 @njit(cache=True, nogil=True)
+def event_crossing(s_end, ds_start, delta0, delta1, zone0, zone1, stage, o0, h, p):
+    """Where a zone-locked step of ``h`` cycles from stage block ``o0`` left ``zone0``: ``(theta, zone_after)``.
+
+    The boundary crossed first is the drive flank's ``+b`` or the coast flank's ``-b`` (with the teeth apart,
+    the one towards ``zone1``); ``theta`` in [0, 1] is where ``g = delta - (+/-) b`` crosses zero on its
+    cubic Hermite interpolant (values and rates per cycle at both ends; b moves with the phase when the teeth
+    drive the excitation); ``zone_after`` is the zone on its far side.
+
+    :param s_end: the locked step's end state; ``ds_start``: the derivative per cycle at the step start.
+    :param delta0: ``delta1``: the mesh deflection at the step's ends (m).
+    """
+    cb = p[P_COS_BETA_B]
+    sb = p[P_SIN_BETA_B]
+    o2 = o0 + 2 * N_STAGE_VALUES
+    b0 = stage[o0 + STAGE_HALF_BACKLASH]
+    b1 = stage[o2 + STAGE_HALF_BACKLASH]
+    if zone0 == ZONE_DRIVE:
+        side = 1.0
+    elif zone0 == ZONE_BACK:
+        side = -1.0
+    else:
+        side = 1.0 if zone1 == ZONE_DRIVE else -1.0
+    if zone0 == ZONE_APART or (b0 == 0.0 and b1 == 0.0):
+        zone_after = zone1
+    else:
+        zone_after = ZONE_APART
+    dt_dphase0 = stage[o0 + STAGE_DT_DPHASE]
+    dt_dphase1 = stage[o2 + STAGE_DT_DPHASE]
+    rate0 = mesh_deflection(ds_start, stage[o0 + STAGE_STE_RATE] * dt_dphase0, cb, sb)
+    # written out: dt/dphase multiplies each term here, so the projection helper would round differently
+    rate1 = (
+        (s_end[S_V_X] + s_end[S_V_Z_P] - s_end[S_V_Z_G]) * cb * dt_dphase1
+        + (s_end[S_V_Y_P] - s_end[S_V_Y_G]) * sb * dt_dphase1
+        - stage[o2 + STAGE_STE_RATE] * dt_dphase1
+    )
+    b_rate0 = stage[o0 + STAGE_HALF_BACKLASH_RATE] * dt_dphase0
+    b_rate1 = stage[o2 + STAGE_HALF_BACKLASH_RATE] * dt_dphase1
+    theta = hermite_crossing(
+        delta0 - side * b0, delta1 - side * b1, (rate0 - side * b_rate0) * h, (rate1 - side * b_rate1) * h
+    )
+    return theta, zone_after
+
+
+@njit(cache=True, nogil=True)
 def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, split_args, delta0, rk4_work):
     """Redo a grid step whose contact zone changed as two zone-locked sub-steps split at the located event.
 
@@ -122,51 +168,32 @@ def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, spl
     :param h: the step (mesh cycles); ``stage[o0]`` on: the grid's three stage blocks of the step.
     :param phase: mesh phase at the step start; ``fraction0``: its stretch fraction; ``dfraction``: the
         step's share of the stretch.
-    :param split_args: ``(split_table, split_grid, speed_bp_rpm, torque_bp_nm, period_values,
-        split_stage)``: the TVMS table the inner points read (the one-row table at a stretch-constant
-        torque, else the full table) and its torque grid, the ramps, the ``PERIOD_INV_M_*`` entries, and the
-        work array (``N_SPLIT_BLOCKS`` blocks) of the sub-steps' stage blocks.
+    :param split_args: ``(split_table, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values,
+        split_stage)``: the stiffness table the inner points read (the one-row table at a stretch-constant
+        torque, else the full table) and its torque grid, the excitation table, the ramps, the
+        ``PERIOD_INV_M_*`` entries, and the work array (``N_SPLIT_BLOCKS`` blocks) of the sub-steps' stage
+        blocks.
     :param delta0: the mesh deflection at the step start (m).
     :param rk4_work: ``(k1, k2, k3, k4, tmp)`` work arrays (N_STATE,).
     :return: the time increment (s) and the mesh deflection at the step end.
     """
-    split_table, split_grid, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
+    split_table, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
     k1, k2, k3, k4, tmp = rk4_work
-    b = p[P_HALF_BACKLASH]
     cb = p[P_COS_BETA_B]
     sb = p[P_SIN_BETA_B]
-    zone0 = contact_zone(delta0, b)
     o2 = o0 + 2 * N_STAGE_VALUES
+    b0 = stage[o0 + STAGE_HALF_BACKLASH]
+    b1 = stage[o2 + STAGE_HALF_BACKLASH]
+    zone0 = contact_zone(delta0, b0)
     e1 = stage[o2 + STAGE_STE]
     for i in range(N_STATE):
         s[i] = start[i]
     dt_locked = rk4_step_stages(s, h, stage, o0, p, zone0, k1, k2, k3, k4, tmp)
     delta1 = mesh_deflection(s, e1, cb, sb)
-    zone1 = contact_zone(delta1, b)
+    zone1 = contact_zone(delta1, b1)
     if zone1 == zone0 or not math.isfinite(delta1):
         return dt_locked, delta1
-    # boundary crossed first, and the zone on its far side
-    if zone0 == ZONE_DRIVE:
-        level = b
-    elif zone0 == ZONE_BACK:
-        level = -b
-    else:
-        level = b if zone1 == ZONE_DRIVE else -b
-    if zone0 == ZONE_APART or b == 0.0:
-        zone_after = zone1
-    else:
-        zone_after = ZONE_APART
-    # Hermite data: delta and d(delta)/d(phase) at both ends (k1 holds the start derivative per cycle; the
-    # STE rate per cycle is de/dt x dt/dphase)
-    rate0 = mesh_deflection(k1, stage[o0 + STAGE_STE_RATE] * stage[o0 + STAGE_DT_DPHASE], cb, sb)
-    dt_dphase1 = stage[o2 + STAGE_DT_DPHASE]
-    # written out: dt/dphase multiplies each term here, so the projection helper would round differently
-    rate1 = (
-        (s[S_V_X] + s[S_V_Z_P] - s[S_V_Z_G]) * cb * dt_dphase1
-        + (s[S_V_Y_P] - s[S_V_Y_G]) * sb * dt_dphase1
-        - stage[o2 + STAGE_STE_RATE] * dt_dphase1
-    )
-    theta = hermite_crossing(delta0 - level, delta1 - level, rate0 * h, rate1 * h)
+    theta, zone_after = event_crossing(s, k1, delta0, delta1, zone0, zone1, stage, o0, h, p)
     h_a = theta * h
     h_b = h - h_a
     # stage blocks: start and end from the grid, the inner three on the fly
@@ -184,6 +211,7 @@ def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, spl
             p,
             split_table,
             split_grid,
+            excitation,
             speed_bp_rpm,
             torque_bp_nm,
             period_values,
@@ -206,13 +234,13 @@ def rk4_step_with_events(
     arguments).  ``delta0`` is the deflection at the step start, ``start`` a work array (N_STATE,).
     Returns the time increment (s) and the end deflection."""
     k1, k2, k3, k4, tmp = rk4_work
-    b = p[P_HALF_BACKLASH]
-    zone0 = contact_zone(delta0, b)
+    o2 = o0 + 2 * N_STAGE_VALUES
+    zone0 = contact_zone(delta0, stage[o0 + STAGE_HALF_BACKLASH])
     for i in range(N_STATE):
         start[i] = s[i]
     dt = rk4_step_stages(s, h, stage, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
-    delta1 = mesh_deflection(s, stage[o0 + 2 * N_STAGE_VALUES + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
-    zone1 = contact_zone(delta1, b)
+    delta1 = mesh_deflection(s, stage[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
+    zone1 = contact_zone(delta1, stage[o2 + STAGE_HALF_BACKLASH])
     if zone1 == zone0 or not math.isfinite(delta1):
         return dt, delta1
     return split_event_step(

@@ -45,7 +45,7 @@ from .._layout import (
     N_STATE,
     P_COS_BETA_B,
     P_DIVERGENCE_BOUND,
-    P_HALF_BACKLASH,
+    P_EXCITATION_CYCLES,
     P_LYAP_LENGTH,
     P_MASS_E,
     P_MASS_G,
@@ -83,6 +83,8 @@ from .._layout import (
     STAGE_FORCE_X,
     STAGE_K_COAST,
     STAGE_K_DRIVE,
+    STAGE_HALF_BACKLASH,
+    STAGE_HALF_BACKLASH_RATE,
     STAGE_STE,
     STAGE_STE_RATE,
     STATUS_BAD_SPEED,
@@ -188,7 +190,14 @@ def _store_mesh_step(mesh_steps, j, delta, state, stages, o_end, p):
     no more values live (a period's sums are formed after it by :func:`_add_mesh_period`)."""
     delta_rate = mesh_deflection_rate(state, stages[o_end + STAGE_STE_RATE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
     force, deflection = contact_force(
-        delta, delta_rate, stages[o_end + STAGE_K_DRIVE], stages[o_end + STAGE_K_COAST], p, ZONE_AUTO
+        delta,
+        delta_rate,
+        stages[o_end + STAGE_K_DRIVE],
+        stages[o_end + STAGE_K_COAST],
+        stages[o_end + STAGE_HALF_BACKLASH],
+        stages[o_end + STAGE_HALF_BACKLASH_RATE],
+        p,
+        ZONE_AUTO,
     )
     mesh_steps[0, j] = deflection
     mesh_steps[1, j] = force
@@ -265,6 +274,7 @@ def integrate_stretch(
     p,
     table,
     ln_torque_grid,
+    excitation,
     speed_bp_rpm,
     torque_bp_nm,
     trajectory_every,
@@ -283,6 +293,10 @@ def integrate_stretch(
     :param n_transient: discarded mesh periods.
     :param n_record: recorded mesh periods.
     :param n_steps: RK4 steps per mesh period.
+    :param table: float64 (n_torque, 2 n_phase) both flanks' mesh stiffness (N/m; :mod:`.stages` layout).
+    :param ln_torque_grid: float64 (n_torque,) ln of the table rows' torques (N m).
+    :param excitation: float64 (N_EXC_ROWS, n) the teeth-driven excitation (:func:`.force_law.excitation_at`;
+        not read with the sinusoidal STE, ``p[P_EXCITATION_CYCLES] = 0``).
     :param trajectory_every: > 0: store every k-th step of the recorded part in ``out_trajectory``.
     :param lyapunov: True: integrate a twin trajectory during the recorded part, renormalised once per period.
     :param lyapunov_d0: initial and renormalised twin distance (scaled, dimensionless).
@@ -310,7 +324,7 @@ def integrate_stretch(
     twin_start = np.empty(N_STATE)
     row_table = np.empty((1, table.shape[1]))
     row_grid = np.zeros(1)
-    grid_ste = np.empty((2, 2 * n_steps))
+    grid_ste = np.empty((4, 2 * n_steps + 1))
     grid_k = np.empty((2, 2 * n_steps))
     mesh_steps = np.empty((3, n_steps))
     period_values = np.zeros(N_PERIOD_VALUES)
@@ -327,7 +341,7 @@ def integrate_stretch(
     h = 1.0 / n_steps
     inv_span = 1.0 / (n_total * n_steps)
     bound = p[P_DIVERGENCE_BOUND]
-    b = p[P_HALF_BACKLASH]
+    ste_per_period = p[P_EXCITATION_CYCLES] > 1.0  # tooth-indexed errors: the grid changes every period
     inv_cb = 1.0 / p[P_COS_BETA_B]
     time = time0
     out_stats[ST_FINAL_PHASE] = phase0
@@ -357,27 +371,27 @@ def integrate_stretch(
             row_grid[0] = 0.0
             split_tab = row_table
             split_grid = row_grid
-    tabulate_ste_grid(phase0, n_steps, p, grid_ste)
+    tabulate_ste_grid(phase0, n_steps, p, excitation, grid_ste)
     stage = stage_work[: 3 * N_STAGE_VALUES]
     period_stage = stage_work[3 * N_STAGE_VALUES : (2 * n_steps + 4) * N_STAGE_VALUES]
     split_stage = stage_work[(2 * n_steps + 4) * N_STAGE_VALUES : stage_work_length(n_steps)]
     period_values[PERIOD_INV_M_P] = 1.0 / p[P_MASS_P]
     period_values[PERIOD_INV_M_G] = 1.0 / p[P_MASS_G]
     period_values[PERIOD_INV_M_E] = 1.0 / p[P_MASS_E]
-    split_args = (split_tab, split_grid, speed_bp_rpm, torque_bp_nm, period_values, split_stage)
+    split_args = (split_tab, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values, split_stage)
     rk4_work = (k1, k2, k3, k4, tmp)
     tab_torque_abs = -1.0  # |torque| held by grid_k (-1: none yet)
     # running statistics in registers, written to out_stats at the end (or at a failure)
     dte_shift = 0.0
     sums = (0.0, 0.0, np.inf, -np.inf, 0.0, 0.0, 0.0)  # see _record_step
-    delta_now = mesh_deflection_at_phase(state, phase0, p)
+    delta_now, b_now = mesh_deflection_at_phase(state, phase0, p, excitation)
     delta_twin = 0.0
     for period in range(n_total):
         recording = period >= n_transient
         if recording and lyapunov and period == n_transient:
             vel_scale = _twin_velocity_scale(p, speed_bp_rpm, step_global * inv_span, length_m)
             _seed_twin(twin, state, lyapunov_d0, length_m, vel_scale)
-            delta_twin = mesh_deflection_at_phase(twin, phase0 + step_global * h, p)
+            delta_twin, _ = mesh_deflection_at_phase(twin, phase0 + step_global * h, p, excitation)
         if recording and period == n_transient:
             dte_shift = state[S_X]
             time_record0 = time
@@ -389,6 +403,8 @@ def integrate_stretch(
             step_global * inv_span,
             (step_global + n_steps) * inv_span,
         )
+        if ste_per_period and period > 0:
+            tabulate_ste_grid(phase0 + period, n_steps, p, excitation, grid_ste)
         if torque_abs >= 0.0 and torque_abs != tab_torque_abs:
             tabulate_stiffness_grid(
                 table, ln_torque_grid, torque_abs, phase0, n_steps, row_table, row_grid, grid_k
@@ -430,28 +446,26 @@ def integrate_stretch(
                     o0 = 0
                 else:
                     o0 = 2 * j * N_STAGE_VALUES
-                zone0 = contact_zone(delta_now, b)
+                zone0 = contact_zone(delta_now, b_now)
                 for i in range(N_STATE):
                     start[i] = state[i]
                 dt = rk4_step_stages(state, h, stages, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
-                delta1 = mesh_deflection(
-                    state, stages[o0 + 2 * N_STAGE_VALUES + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B]
-                )
+                o2 = o0 + 2 * N_STAGE_VALUES
+                delta1 = mesh_deflection(state, stages[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
+                b1 = stages[o2 + STAGE_HALF_BACKLASH]
                 total = 0.0
                 for i in range(N_STATE):
                     total += state[i]
-                zone_changed = contact_zone(delta1, b) != zone0 and math.isfinite(delta1)
+                zone_changed = contact_zone(delta1, b1) != zone0 and math.isfinite(delta1)
                 undo = zone_changed or not (math.isfinite(total) and abs(state[S_X]) <= bound)
                 delta1_twin = 0.0
                 if twin_on and not undo:
-                    zone0_twin = contact_zone(delta_twin, b)
+                    zone0_twin = contact_zone(delta_twin, b_now)
                     for i in range(N_STATE):
                         twin_start[i] = twin[i]
                     rk4_step_stages(twin, h, stages, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
-                    delta1_twin = mesh_deflection(
-                        twin, stages[o0 + 2 * N_STAGE_VALUES + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B]
-                    )
-                    if contact_zone(delta1_twin, b) != zone0_twin and math.isfinite(delta1_twin):
+                    delta1_twin = mesh_deflection(twin, stages[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
+                    if contact_zone(delta1_twin, b1) != zone0_twin and math.isfinite(delta1_twin):
                         undo = True
                         for i in range(N_STATE):
                             twin[i] = twin_start[i]
@@ -461,12 +475,13 @@ def integrate_stretch(
                         state[i] = start[i]
                     break
                 delta_now = delta1
+                b_now = b1
                 if twin_on:
                     delta_twin = delta1_twin
                 step_global += 1
                 time += dt
                 if recording:
-                    sums = _record_step(sums, state[S_X], delta_now, b, dte_shift)
+                    sums = _record_step(sums, state[S_X], delta_now, b_now, dte_shift)
                     _store_mesh_step(mesh_steps, j, delta_now, state, stages, o0 + 2 * N_STAGE_VALUES, p)
                     k_rec = (period - n_transient) * n_steps + j + 1
                     i_traj = _store_sample(
@@ -496,6 +511,7 @@ def integrate_stretch(
                 _, delta_twin = rk4_step_with_events(
                     twin, h, stages, o0, phase, fraction, inv_span, p, split_args, rk4_work, start, delta_twin
                 )
+            b_now = stages[o0 + 2 * N_STAGE_VALUES + STAGE_HALF_BACKLASH]
             step_global += 1
             status = _state_status(state, bound)
             if status != STATUS_OK:
@@ -508,7 +524,7 @@ def integrate_stretch(
                 return status
             time += dt
             if recording:
-                sums = _record_step(sums, state[S_X], delta_now, b, dte_shift)
+                sums = _record_step(sums, state[S_X], delta_now, b_now, dte_shift)
                 _store_mesh_step(mesh_steps, j, delta_now, state, stages, o0 + 2 * N_STAGE_VALUES, p)
                 k_rec = (period - n_transient) * n_steps + j + 1
                 i_traj = _store_sample(
@@ -531,7 +547,7 @@ def integrate_stretch(
                 else:
                     # coincident or lost twin: reseed along the fixed direction
                     _seed_twin(twin, state, lyapunov_d0, length_m, vel_scale)
-                delta_twin = mesh_deflection_at_phase(twin, phase0 + step_global * h, p)
+                delta_twin, _ = mesh_deflection_at_phase(twin, phase0 + step_global * h, p, excitation)
     _write_stats(out_stats, dte_shift, sums)
     out_stats[ST_LYAP_TIME] = time - time_record0
     out_stats[ST_FINAL_PHASE] = phase0 + step_global * h

@@ -45,7 +45,7 @@ from .._layout import (
     P_C_Z_P,
     P_COS_BETA_B,
     P_GAP_DAMPING,
-    P_HALF_BACKLASH,
+    P_EXCITATION_CYCLES,
     P_K_Y_G,
     P_K_Y_P,
     P_K_Z_G,
@@ -74,6 +74,8 @@ from .._layout import (
     STAGE_Q_E,
     STAGE_Q_G,
     STAGE_Q_P,
+    STAGE_HALF_BACKLASH,
+    STAGE_HALF_BACKLASH_RATE,
     STAGE_STE,
     STAGE_STE_RATE,
     STATUS_NONFINITE,
@@ -93,7 +95,7 @@ from .stages import (
     tabulate_ste_grid,
     tabulate_stiffness_grid,
 )
-from .step import hermite_crossing
+from .step import event_crossing
 
 
 @njit(cache=True, nogil=True)
@@ -163,7 +165,6 @@ def rk4_tangent_step(s, phi, h, stage, o0, p, zone_lock, work):
         dimensionless: a phase integral of a rate per cycle).
     """
     k1, k2, k3, k4, tmp, z1, z2, z3, z4, ut, zones = work
-    b = p[P_HALF_BACKLASH]
     cb = p[P_COS_BETA_B]
     sb = p[P_SIN_BETA_B]
     half = 0.5 * h
@@ -171,19 +172,22 @@ def rk4_tangent_step(s, phi, h, stage, o0, p, zone_lock, work):
     o2 = o0 + 2 * N_STAGE_VALUES
     # state stages exactly as rk4_step_stages, recording each stage state's zone
     auto = zone_lock == ZONE_AUTO
-    zones[0] = contact_zone(mesh_deflection(s, stage[o0 + STAGE_STE], cb, sb), b) if auto else zone_lock
+    b0 = stage[o0 + STAGE_HALF_BACKLASH]
+    b1 = stage[o1 + STAGE_HALF_BACKLASH]
+    b2 = stage[o2 + STAGE_HALF_BACKLASH]
+    zones[0] = contact_zone(mesh_deflection(s, stage[o0 + STAGE_STE], cb, sb), b0) if auto else zone_lock
     rhs_stage(s, stage, o0, p, zone_lock, k1)
     for i in range(N_STATE):
         tmp[i] = s[i] + half * k1[i]
-    zones[1] = contact_zone(mesh_deflection(tmp, stage[o1 + STAGE_STE], cb, sb), b) if auto else zone_lock
+    zones[1] = contact_zone(mesh_deflection(tmp, stage[o1 + STAGE_STE], cb, sb), b1) if auto else zone_lock
     rhs_stage(tmp, stage, o1, p, zone_lock, k2)
     for i in range(N_STATE):
         tmp[i] = s[i] + half * k2[i]
-    zones[2] = contact_zone(mesh_deflection(tmp, stage[o1 + STAGE_STE], cb, sb), b) if auto else zone_lock
+    zones[2] = contact_zone(mesh_deflection(tmp, stage[o1 + STAGE_STE], cb, sb), b1) if auto else zone_lock
     rhs_stage(tmp, stage, o1, p, zone_lock, k3)
     for i in range(N_STATE):
         tmp[i] = s[i] + h * k3[i]
-    zones[3] = contact_zone(mesh_deflection(tmp, stage[o2 + STAGE_STE], cb, sb), b) if auto else zone_lock
+    zones[3] = contact_zone(mesh_deflection(tmp, stage[o2 + STAGE_STE], cb, sb), b2) if auto else zone_lock
     rhs_stage(tmp, stage, o2, p, zone_lock, k4)
     sixth = h / 6.0
     for i in range(N_STATE):
@@ -217,17 +221,21 @@ def apply_saltation(s, phi, stage, o, p, zone_before, zone_after, work):
     """Multiply ``phi`` by the saltation matrix of a crossing from ``zone_before`` to ``zone_after`` at the
     event state ``s`` (stage block ``stage[o]`` at the event phase); returns ``ln|det S|``.
 
-    ``S = I + (f+ - f-) g^T / (g . f- - de/dphase)``; ``f+ - f-`` is nonzero only in the velocity rows (the
-    mesh force jumps, the positions do not), so ``S`` changes only those rows of ``phi``.
+    ``S = I + (f+ - f-) g^T / (g . f- - de/dphase -/+ db/dphase)`` for the event surface ``delta = +/- b``
+    (the drive flank's or the coast flank's); ``f+ - f-`` is nonzero only in the velocity rows (the mesh
+    force jumps, the positions do not), so ``S`` changes only those rows of ``phi``.
     """
     k1, k2, k3, k4, tmp, z1, z2, z3, z4, ut, zones = work
     cb = p[P_COS_BETA_B]
     sb = p[P_SIN_BETA_B]
     rhs_stage(s, stage, o, p, zone_before, z1)
     rhs_stage(s, stage, o, p, zone_after, z2)
-    ste_rate_cycle = stage[o + STAGE_STE_RATE] * stage[o + STAGE_DT_DPHASE]
-    rate_before = mesh_deflection(z1, ste_rate_cycle, cb, sb)
-    rate_after = mesh_deflection(z2, ste_rate_cycle, cb, sb)
+    side = 1.0 if (zone_before == ZONE_DRIVE or zone_after == ZONE_DRIVE) else -1.0
+    surface_rate_cycle = (
+        stage[o + STAGE_STE_RATE] + side * stage[o + STAGE_HALF_BACKLASH_RATE]
+    ) * stage[o + STAGE_DT_DPHASE]
+    rate_before = mesh_deflection(z1, surface_rate_cycle, cb, sb)
+    rate_after = mesh_deflection(z2, surface_rate_cycle, cb, sb)
     if rate_before == 0.0 or not math.isfinite(rate_before):
         return 0.0  # tangential (grazing) crossing: S is singular there, left as the identity
     for c in range(N_STATE):
@@ -247,12 +255,11 @@ def tangent_event_step(s, phi, start, phi_start, h, stage, o0, phase, p, split_a
     :param out_event: float64 (3,) work: on return ``[trace integral, ln|det S|, 1.0 if split]``.
     :return: the mesh deflection at the step end.
     """
-    split_table, split_grid, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
-    b = p[P_HALF_BACKLASH]
+    split_table, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
     cb = p[P_COS_BETA_B]
     sb = p[P_SIN_BETA_B]
-    zone0 = contact_zone(delta0, b)
     o2 = o0 + 2 * N_STAGE_VALUES
+    zone0 = contact_zone(delta0, stage[o0 + STAGE_HALF_BACKLASH])
     e1 = stage[o2 + STAGE_STE]
     for i in range(N_STATE):
         s[i] = start[i]
@@ -261,31 +268,14 @@ def tangent_event_step(s, phi, start, phi_start, h, stage, o0, phase, p, split_a
     trace = rk4_tangent_step(s, phi, h, stage, o0, p, zone0, work)
     k1 = work[0]
     delta1 = mesh_deflection(s, e1, cb, sb)
-    zone1 = contact_zone(delta1, b)
+    zone1 = contact_zone(delta1, stage[o2 + STAGE_HALF_BACKLASH])
     out_event[0] = trace
     out_event[1] = 0.0
     out_event[2] = 0.0
     if zone1 == zone0 or not math.isfinite(delta1):
         return delta1
-    if zone0 == ZONE_DRIVE:
-        level = b
-    elif zone0 == ZONE_BACK:
-        level = -b
-    else:
-        level = b if zone1 == ZONE_DRIVE else -b
-    if zone0 == ZONE_APART or b == 0.0:
-        zone_after = zone1
-    else:
-        zone_after = ZONE_APART
     # k1 holds the derivative at the step start (as in split_event_step)
-    rate0 = mesh_deflection(k1, stage[o0 + STAGE_STE_RATE] * stage[o0 + STAGE_DT_DPHASE], cb, sb)
-    dt_dphase1 = stage[o2 + STAGE_DT_DPHASE]
-    rate1 = (
-        (s[S_V_X] + s[S_V_Z_P] - s[S_V_Z_G]) * cb * dt_dphase1
-        + (s[S_V_Y_P] - s[S_V_Y_G]) * sb * dt_dphase1
-        - stage[o2 + STAGE_STE_RATE] * dt_dphase1
-    )
-    theta = hermite_crossing(delta0 - level, delta1 - level, rate0 * h, rate1 * h)
+    theta, zone_after = event_crossing(s, k1, delta0, delta1, zone0, zone1, stage, o0, h, p)
     h_a = theta * h
     h_b = h - h_a
     for i in range(N_STAGE_VALUES):
@@ -301,6 +291,7 @@ def tangent_event_step(s, phi, start, phi_start, h, stage, o0, phase, p, split_a
             p,
             split_table,
             split_grid,
+            excitation,
             speed_bp_rpm,
             torque_bp_nm,
             period_values,
@@ -357,6 +348,7 @@ def integrate_tangent(
     p,
     table,
     ln_torque_grid,
+    excitation,
     speed_rpm,
     torque_nm,
     orthonormalise,
@@ -406,7 +398,7 @@ def integrate_tangent(
         blend_torque_row(table, ln_torque_grid, abs(torque_nm), row_table)
         split_table = row_table.copy()
         split_grid = np.zeros(1)
-    grid_ste = np.empty((2, 2 * n_steps))
+    grid_ste = np.empty((4, 2 * n_steps + 1))
     grid_k = np.empty((2, 2 * n_steps))
     period_values = np.zeros(N_PERIOD_VALUES)
     stage = np.zeros(3 * N_STAGE_VALUES)
@@ -414,14 +406,13 @@ def integrate_tangent(
     period_values[PERIOD_INV_M_P] = 1.0 / p[P_MASS_P]
     period_values[PERIOD_INV_M_G] = 1.0 / p[P_MASS_G]
     period_values[PERIOD_INV_M_E] = 1.0 / p[P_MASS_E]
-    split_args = (split_table, split_grid, speed_bp, torque_bp, period_values, split_stage)
-    tabulate_ste_grid(phase0, n_steps, p, grid_ste)
+    split_args = (split_table, split_grid, excitation, speed_bp, torque_bp, period_values, split_stage)
+    tabulate_ste_grid(phase0, n_steps, p, excitation, grid_ste)
     torque_abs = set_period_values(period_values, p, speed_bp, torque_bp, 0.0, 1.0)
     tabulate_stiffness_grid(table, ln_torque_grid, torque_abs, phase0, n_steps, row_table, row_grid, grid_k)
     stage_constants(stage, period_values)
     f_mesh = period_values[PERIOD_F_MESH]
     h = 1.0 / n_steps
-    b = p[P_HALF_BACKLASH]
     cb = p[P_COS_BETA_B]
     sb = p[P_SIN_BETA_B]
     for i in range(3 + N_STATE):
@@ -432,16 +423,20 @@ def integrate_tangent(
     out_trace[0, 1] = state[S_X]
     step_global = 0
     for period in range(n_periods):
+        if p[P_EXCITATION_CYCLES] > 1.0 and period > 0:
+            tabulate_ste_grid(phase0 + period, n_steps, p, excitation, grid_ste)
         for j in range(n_steps):
             stage_inputs_constant(stage, j, n_steps, f_mesh, grid_ste, grid_k)
-            zone0 = contact_zone(delta, b)
+            zone0 = contact_zone(delta, stage[STAGE_HALF_BACKLASH])
             for i in range(N_STATE):
                 start[i] = state[i]
                 for c in range(N_STATE):
                     phi_start[i, c] = phi[i, c]
             trace = rk4_tangent_step(state, phi, h, stage, 0, p, ZONE_AUTO, work)
             delta1 = mesh_deflection(state, stage[2 * N_STAGE_VALUES + STAGE_STE], cb, sb)
-            if contact_zone(delta1, b) != zone0 and math.isfinite(delta1):
+            if contact_zone(delta1, stage[2 * N_STAGE_VALUES + STAGE_HALF_BACKLASH]) != zone0 and math.isfinite(
+                delta1
+            ):
                 phase = phase0 + step_global * h
                 delta1 = tangent_event_step(
                     state, phi, start, phi_start, h, stage, 0, phase, p, split_args, delta, work, event
