@@ -305,6 +305,14 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="replace the TVMS table by a constant mesh stiffness (N/m) for quick studies",
     )
+    g.add_argument(
+        "--excitation",
+        choices=("sinusoid", "teeth"),
+        default="sinusoid",
+        help="sinusoid: slice TVMS and the imposed STE (--ste-um), the paper's model; teeth: the loaded "
+        "contact of the default EV micro-geometry (ev_micro_geometry) drives stiffness, STE and backlash "
+        "[sinusoid]",
+    )
 
 
 def dynamic_changes_from_args(args: argparse.Namespace) -> dict[str, float]:
@@ -337,7 +345,17 @@ def gear_dynamics_from_args(args: argparse.Namespace) -> Any:
     params = DynamicParameters(**dynamic_changes_from_args(args))
     gear = gear_from_args(args)
     stiffness = constant_stiffness_from_args(args)
-    if stiffness is None:
+    excitation = getattr(args, "excitation", "sinusoid")
+    if excitation == "teeth":
+        if stiffness is not None:
+            raise ValueError(
+                "--excitation teeth takes the stiffness from the loaded contact: "
+                "drop --constant-stiffness-n-per-m"
+            )
+        from ecvt_gym.gear import LoadedContact, ev_micro_geometry
+
+        stiffness = LoadedContact(gear, ev_micro_geometry(gear))
+    elif stiffness is None:
         from ecvt_gym.gear.tvms import MeshStiffness
 
         stiffness = MeshStiffness(gear)

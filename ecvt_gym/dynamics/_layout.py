@@ -75,7 +75,7 @@ P_GAP_DAMPING = 21  # share of the mesh damping kept while the teeth are apart (
 P_EXCITATION_CYCLES = 22  # 0: the STE is the sinusoid above; n >= 1: the excitation table spans n mesh cycles
 N_PARAM = 23
 
-# --- excitation table: the teeth-driven STE and half backlash over the error period (rows, see force_law) ----
+# --- excitation table: the teeth-driven STE and half backlash over the error period (see force_law) ----
 EXC_STE = 0  # flank-mean unloaded transmission error e_m = (e_d + e_c) / 2 along the tooth normal (m)
 EXC_STE_RATE = 1  # de_m/dphase (m per mesh cycle)
 EXC_HALF_BACKLASH = 2  # effective half backlash b + (u_d + u_c) / 2 (m): the flanks' unloaded TE widens it

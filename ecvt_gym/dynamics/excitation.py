@@ -1,4 +1,4 @@
-"""The mesh excitation of the gear model: both flanks' stiffness, the static transmission error and the backlash.
+"""The mesh excitation of the gear model: both flanks' stiffness, the static transmission error, the backlash.
 
 Two sources, chosen by what :class:`ecvt_gym.dynamics.GearDynamics` is given as ``stiffness``:
 
@@ -20,7 +20,7 @@ Two sources, chosen by what :class:`ecvt_gym.dynamics.GearDynamics` is given as 
   through the unloaded TE, which dominates it); the unloaded TE keeps every cycle.
 
 The kernels read a stiffness table of both flanks (:mod:`ecvt_gym.dynamics.kernels.stages` layout) and an
-excitation table of ``N_EXC_ROWS`` rows (:mod:`ecvt_gym.dynamics._layout`); :class:`MeshExcitation` holds them.
+excitation table of ``N_EXC_ROWS`` rows (:mod:`ecvt_gym.dynamics._layout`), held by :class:`MeshExcitation`.
 """
 
 from __future__ import annotations

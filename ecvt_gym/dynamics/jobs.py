@@ -35,7 +35,7 @@ class StretchJob:
     final state; ``phase0``, ``time0_s``; ``n_transient`` discarded and ``n_record`` recorded mesh periods;
     ``steps_per_period`` RK4 steps per mesh period; ``params`` the packed parameter vector (``P_*``);
     ``stiffness_table`` (n_torque, 2 n_phase) both flanks' mesh stiffness (N/m; the layout of
-    :mod:`ecvt_gym.dynamics.kernels.stages`) and ``ln_torque_grid`` (n_torque,) its torque rows; ``excitation``
+    :mod:`ecvt_gym.dynamics.kernels.stages`), ``ln_torque_grid`` (n_torque,) its torque rows; ``excitation``
     (N_EXC_ROWS, n) the teeth-driven STE and half backlash (not read with the sinusoidal STE);
     ``speed_bp_rpm`` and ``torque_bp_nm`` the breakpoints of pinion speed and torque spread uniformly in
     phase over the stretch; ``trajectory_every`` (0: no trajectory); ``lyapunov``; ``lyapunov_d0`` the twin

@@ -164,7 +164,8 @@ class GearDynamics:
     def __repr__(self) -> str:
         return (
             f"GearDynamics(z_p={self.pinion_teeth}, m_e={self.equivalent_mass_kg:.4g} kg, "
-            f"excitation={self.excitation.kind!r}, table={self.table_n_per_m.shape}, fastest mode {self.fastest_mode_hz:.0f} Hz, "
+            f"excitation={self.excitation.kind!r}, table={self.table_n_per_m.shape}, "
+            f"fastest mode {self.fastest_mode_hz:.0f} Hz, "
             f"params={self.params})"
         )
 

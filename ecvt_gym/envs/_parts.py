@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ecvt_gym._validation import check_range
+from ecvt_gym._validation import check_choice, check_range
 from ecvt_gym.envs.observation import ObservationScales
 
 __all__ = [
@@ -101,7 +101,7 @@ def randomized_dynamics(nominal: Any, spreads: dict[str, float], rng: np.random.
     return GearDynamics(
         gear=nominal.gear,
         params=replace(nominal.params, **changes),
-        stiffness=(nominal.table_n_per_m, nominal.ln_torque_grid),
+        stiffness=nominal.stiffness,
         steps_per_period=nominal.steps_per_period,
     )
 
@@ -187,22 +187,49 @@ def build_drivetrain(vehicle: Any, motor: Any, variator: Any, driveline: Any) ->
     )
 
 
-def build_dynamics(gear: Any, dynamics: Any, mesh_stiffness: float | None = None) -> Any:
-    """The ``GearDynamics`` of the gear pair (its TVMS table is built here, once per environment).
+def build_dynamics(
+    gear: Any,
+    dynamics: Any,
+    mesh_stiffness: float | None = None,
+    excitation: str = "sinusoid",
+    micro_geometry: Any = None,
+) -> Any:
+    """The ``GearDynamics`` of the gear pair (its stiffness tables are built here, once per environment).
 
     :param gear: ``HelicalGearPair``, dict of its fields, or None.
     :param dynamics: ``DynamicParameters``, dict of its fields, or None.
-    :param mesh_stiffness: None (the torque-dependent TVMS of the gear) or a constant mesh stiffness along the
-        tooth normal in N/m (for studies that switch the parametric excitation off).
+    :param mesh_stiffness: None (the torque-dependent stiffness of the gear) or a constant mesh stiffness
+        along the tooth normal in N/m (for studies that switch the parametric excitation off; sinusoid only).
+    :param excitation: ``"sinusoid"`` (slice TVMS and the imposed STE of ``dynamics``) or ``"teeth"`` (the
+        loaded contact of ``micro_geometry`` drives stiffness, STE and backlash).
+    :param micro_geometry: a ``MeshMicroGeometry`` for ``"teeth"`` (None: ``ev_micro_geometry(gear)``).
     """
     from ecvt_gym.dynamics import DynamicParameters, GearDynamics
     from ecvt_gym.gear.geometry import HelicalGearPair
 
+    excitation = check_choice("excitation", excitation, ("sinusoid", "teeth"))
+    pair = _build(HelicalGearPair, gear, "gear")
     stiffness = None
     if mesh_stiffness is not None:
+        if excitation == "teeth":
+            raise ValueError(
+                "mesh_stiffness must be None with excitation='teeth' (the loaded contact sets it)"
+            )
         stiffness = check_range("mesh_stiffness", mesh_stiffness, 1e5, 1e12, "N/m")
+    if excitation == "teeth":
+        from ecvt_gym.gear import LoadedContact, MeshMicroGeometry, ev_micro_geometry
+
+        if micro_geometry is None:
+            micro_geometry = ev_micro_geometry(pair)
+        elif not isinstance(micro_geometry, MeshMicroGeometry):
+            raise TypeError(
+                f"micro_geometry must be a MeshMicroGeometry or None, got {type(micro_geometry).__name__}"
+            )
+        stiffness = LoadedContact(pair, micro_geometry)
+    elif micro_geometry is not None:
+        raise ValueError("micro_geometry acts only with excitation='teeth'")
     return GearDynamics(
-        gear=_build(HelicalGearPair, gear, "gear"),
+        gear=pair,
         params=_build(DynamicParameters, dynamics, "dynamics"),
         stiffness=stiffness,
     )

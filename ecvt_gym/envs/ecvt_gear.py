@@ -169,6 +169,8 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
     | ``gear`` | ``None`` | ``HelicalGearPair`` or dict of its fields |
     | ``dynamics`` | ``None`` | ``DynamicParameters`` or dict of its fields |
     | ``mesh_stiffness`` | ``None`` | ``None``: the gear's TVMS table; a float: constant stiffness, N/m |
+    | ``excitation`` | ``"sinusoid"`` | ``"teeth"``: loaded contact drives stiffness, STE, backlash |
+    | ``micro_geometry`` | ``None`` | ``MeshMicroGeometry`` for ``"teeth"`` (None: ``ev_micro_geometry``) |
     | ``reward_weights`` | ``None`` | ``RewardWeights`` or dict of some of its fields |
     | ``action_type`` | ``"normalized"`` | ``"normalized"`` (box [-1, 1]) or ``"ratio"`` (physical ratio) |
     | ``segment_s`` | ``None`` | episode length (s) at a random start; ``None``: the whole cycle |
@@ -228,6 +230,8 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
         gear: Any = None,
         dynamics: Any = None,
         mesh_stiffness: float | None = None,
+        excitation: str = "sinusoid",
+        micro_geometry: Any = None,
         reward_weights: RewardWeights | dict[str, float] | None = None,
         action_type: str = "normalized",
         segment_s: int | None = None,
@@ -292,7 +296,7 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
                     f"segment_s must be in [1, {shortest}] s (the shortest cycle's length), "
                     f"got {self.segment_s}"
                 )
-        self.dynamics = _parts.build_dynamics(gear, dynamics, mesh_stiffness)
+        self.dynamics = _parts.build_dynamics(gear, dynamics, mesh_stiffness, excitation, micro_geometry)
         #: the gear model as constructed (``dynamics`` is redrawn around it with ``gear_randomization``)
         self.nominal_dynamics = self.dynamics
         self.reward_function = GearReward(reward_weights)

@@ -49,6 +49,10 @@ from numba import njit
 
 from ...gear._mesh_stiffness_kernel import phase_cell
 from .._layout import (
+    EXC_HALF_BACKLASH,
+    EXC_HALF_BACKLASH_RATE,
+    EXC_STE,
+    EXC_STE_RATE,
     P_C_MESH,
     P_C_Y_G,
     P_C_Y_P,
@@ -75,10 +79,6 @@ from .._layout import (
     S_Y_P,
     S_Z_G,
     S_Z_P,
-    EXC_HALF_BACKLASH,
-    EXC_HALF_BACKLASH_RATE,
-    EXC_STE,
-    EXC_STE_RATE,
     STAGE_DT_DPHASE,
     STAGE_FORCE_X,
     STAGE_HALF_BACKLASH,

@@ -11,15 +11,15 @@ de/dphase, half backlash b, db/dphase; :func:`.force_law.excitation_at`) is tabu
 (:func:`tabulate_ste_grid`) once per stretch when it repeats every mesh cycle, else once per mesh period (the
 teeth-driven excitation of tooth-indexed errors spans several cycles); both flanks' stiffness once per run
 of mesh periods at one constant torque (:func:`tabulate_stiffness_grid`, on the table row blended once at
-that torque).
+that torque).  The values the stages need then come from index loads that do not depend on the state: the
+out-of-order core has them ready before the dependency chain of the step needs them, and the flank is
+selected after delta (no lookup waits for it).
 
 **The stiffness table** the kernels read is ``(n_torque, 2 n_phase)``: columns ``[0, n_phase)`` the drive
 flank at the mesh phase, ``[n_phase, 2 n_phase)`` the coast flank read at the mirrored phase
 (:func:`ecvt_gym.gear._mesh_stiffness_kernel.phase_cell` with ``coast=True``).  The slice TVMS stores the same
 table twice (one flank mirrors the other); the loaded contact stores the coast flank's own secant
-stiffness, pre-mirrored.  The values the stages need then come from index loads that do not depend on the state: the
-out-of-order core has them ready before the dependency chain of the step needs them, and the flank is
-selected after delta (no lookup waits for it).
+stiffness, pre-mirrored.
 
 **Period values and stage blocks.**  Per mesh period :func:`set_period_values` checks whether the speed and
 the torque are constant over it; then dt/dphase, ``dt/dphase / m`` for the three masses and ``T / r_bp`` are
@@ -134,8 +134,8 @@ def blend_torque_row(table, ln_torque_grid, torque_abs_nm, out_row):
 @njit(cache=True, nogil=True, inline="always")
 def flank_pair(table, n_phase, i0, ft, phase):
     """Drive and coast stiffness at ``phase`` from table rows ``i0``, ``i0 + 1`` blended by ``ft`` (the
-    arithmetic of :func:`mesh_stiffness_interp`, the torque coordinate found once for both flanks); ``n_phase``
-    columns per flank (the module docstring's table layout)."""
+    arithmetic of :func:`mesh_stiffness_interp`, the torque coordinate found once for both flanks);
+    ``n_phase`` columns per flank (the module docstring's table layout)."""
     out = 0.0
     coast_value = 0.0
     for flank in range(2):
@@ -328,7 +328,8 @@ def stage_block_at(
 ):
     """Stage inputs at an off-grid phase (an inner point of an event split), into block ``o`` of ``out``.
 
-    The excitation from :func:`.force_law.excitation_at`, the speed and the torque from the ramps at ``fraction``, both flanks' TVMS
+    The excitation from :func:`.force_law.excitation_at`, the speed and the torque from the ramps at
+    ``fraction``, both flanks' TVMS
     from ``table`` at the phase (one torque coordinate for both).  :func:`tabulate_period_stages` writes the
     same block with the STE from the grid; the two stay written out: a shared inlined helper made that
     tabulation loop 2x slower (measured, 37 -> 74 ns per point).

@@ -118,7 +118,7 @@ def hermite_crossing(g0, g1, m0, m1):
 
 @njit(cache=True, nogil=True)
 def event_crossing(s_end, ds_start, delta0, delta1, zone0, zone1, stage, o0, h, p):
-    """Where a zone-locked step of ``h`` cycles from stage block ``o0`` left ``zone0``: ``(theta, zone_after)``.
+    """Where a zone-locked step of ``h`` cycles from block ``o0`` left ``zone0``: ``(theta, zone_after)``.
 
     The boundary crossed first is the drive flank's ``+b`` or the coast flank's ``-b`` (with the teeth apart,
     the one towards ``zone1``); ``theta`` in [0, 1] is where ``g = delta - (+/-) b`` crosses zero on its

@@ -81,10 +81,10 @@ from .._layout import (
     ST_N_TOTAL_STEPS,
     ST_STATIC_FORCE_SUM,
     STAGE_FORCE_X,
-    STAGE_K_COAST,
-    STAGE_K_DRIVE,
     STAGE_HALF_BACKLASH,
     STAGE_HALF_BACKLASH_RATE,
+    STAGE_K_COAST,
+    STAGE_K_DRIVE,
     STAGE_STE,
     STAGE_STE_RATE,
     STATUS_BAD_SPEED,
@@ -464,7 +464,9 @@ def integrate_stretch(
                     for i in range(N_STATE):
                         twin_start[i] = twin[i]
                     rk4_step_stages(twin, h, stages, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
-                    delta1_twin = mesh_deflection(twin, stages[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
+                    delta1_twin = mesh_deflection(
+                        twin, stages[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B]
+                    )
                     if contact_zone(delta1_twin, b1) != zone0_twin and math.isfinite(delta1_twin):
                         undo = True
                         for i in range(N_STATE):

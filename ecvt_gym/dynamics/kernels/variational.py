@@ -44,8 +44,8 @@ from .._layout import (
     P_C_Z_G,
     P_C_Z_P,
     P_COS_BETA_B,
-    P_GAP_DAMPING,
     P_EXCITATION_CYCLES,
+    P_GAP_DAMPING,
     P_K_Y_G,
     P_K_Y_P,
     P_K_Z_G,
@@ -69,18 +69,17 @@ from .._layout import (
     S_Z_G,
     S_Z_P,
     STAGE_DT_DPHASE,
+    STAGE_HALF_BACKLASH,
+    STAGE_HALF_BACKLASH_RATE,
     STAGE_K_COAST,
     STAGE_K_DRIVE,
     STAGE_Q_E,
     STAGE_Q_G,
     STAGE_Q_P,
-    STAGE_HALF_BACKLASH,
-    STAGE_HALF_BACKLASH_RATE,
     STAGE_STE,
     STAGE_STE_RATE,
     STATUS_NONFINITE,
     STATUS_OK,
-    ZONE_APART,
     ZONE_AUTO,
     ZONE_BACK,
     ZONE_DRIVE,
@@ -231,9 +230,9 @@ def apply_saltation(s, phi, stage, o, p, zone_before, zone_after, work):
     rhs_stage(s, stage, o, p, zone_before, z1)
     rhs_stage(s, stage, o, p, zone_after, z2)
     side = 1.0 if (zone_before == ZONE_DRIVE or zone_after == ZONE_DRIVE) else -1.0
-    surface_rate_cycle = (
-        stage[o + STAGE_STE_RATE] + side * stage[o + STAGE_HALF_BACKLASH_RATE]
-    ) * stage[o + STAGE_DT_DPHASE]
+    surface_rate_cycle = (stage[o + STAGE_STE_RATE] + side * stage[o + STAGE_HALF_BACKLASH_RATE]) * stage[
+        o + STAGE_DT_DPHASE
+    ]
     rate_before = mesh_deflection(z1, surface_rate_cycle, cb, sb)
     rate_after = mesh_deflection(z2, surface_rate_cycle, cb, sb)
     if rate_before == 0.0 or not math.isfinite(rate_before):
@@ -434,9 +433,9 @@ def integrate_tangent(
                     phi_start[i, c] = phi[i, c]
             trace = rk4_tangent_step(state, phi, h, stage, 0, p, ZONE_AUTO, work)
             delta1 = mesh_deflection(state, stage[2 * N_STAGE_VALUES + STAGE_STE], cb, sb)
-            if contact_zone(delta1, stage[2 * N_STAGE_VALUES + STAGE_HALF_BACKLASH]) != zone0 and math.isfinite(
-                delta1
-            ):
+            if contact_zone(
+                delta1, stage[2 * N_STAGE_VALUES + STAGE_HALF_BACKLASH]
+            ) != zone0 and math.isfinite(delta1):
                 phase = phase0 + step_global * h
                 delta1 = tangent_event_step(
                     state, phi, start, phi_start, h, stage, 0, phase, p, split_args, delta, work, event

@@ -1,0 +1,136 @@
+"""The teeth drive the gear model: GearDynamics with a LoadedContact (issue: TE from the teeth).
+
+Independent references: the slice TVMS model (zero micro-geometry), the loaded tooth contact solved directly
+by ``LoadedContact.evaluate`` (quasi-static limit), the kinematics of run-out (once per pinion revolution)
+and the flank separation of drive and coast.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ecvt_gym.dynamics import DynamicParameters, GearDynamics
+from ecvt_gym.gear import (
+    FlankMicroGeometry,
+    GearMicroGeometry,
+    HelicalGearPair,
+    LoadedContact,
+    MeshMicroGeometry,
+    MeshStiffness,
+    ev_micro_geometry,
+)
+
+GEAR = HelicalGearPair()
+
+
+@pytest.fixture(scope="module")
+def ev_model():
+    return GearDynamics(GEAR, stiffness=LoadedContact(GEAR, ev_micro_geometry(GEAR)))
+
+
+def _alternating_dte_ptp_m(model, torque_nm, speed_rpm=300.0, n_periods=3):
+    r = model.integrate(
+        model.static_state(torque_nm), speed_rpm, torque_nm, n_periods=n_periods, n_transient=40,
+        trajectory_every=1,
+    )  # fmt: skip
+    return float(np.ptp(r.trajectory[:, 4]))
+
+
+def test_zero_micro_geometry_is_the_tvms_model():
+    params = DynamicParameters(ste_amplitude_m=0.0)
+    teeth = GearDynamics(GEAR, params, stiffness=LoadedContact(GEAR, MeshMicroGeometry()))
+    tvms = GearDynamics(GEAR, params, stiffness=MeshStiffness(GEAR))
+    assert teeth.excitation.kind == "teeth" and tvms.excitation.kind == "sinusoid"
+    assert np.abs(teeth.excitation.table[0]).max() == 0.0  # no STE
+    for speed, torque in ((6000.0, 150.0), (3000.0, 10.0), (4000.0, -80.0)):
+        a = teeth.integrate(teeth.static_state(torque), speed, torque, n_periods=40, n_transient=40)
+        b = tvms.integrate(tvms.static_state(torque), speed, torque, n_periods=40, n_transient=40)
+        assert a.dte_mean_m == pytest.approx(b.dte_mean_m, rel=1e-6)
+        assert a.dte_rms_m == pytest.approx(b.dte_rms_m, rel=1e-4)
+
+
+@pytest.mark.parametrize("torque_nm", [10.0, 100.0, 190.0, -100.0])
+def test_quasi_static_dte_follows_the_loaded_te(ev_model, torque_nm):
+    """At 300 rpm (mesh 125 Hz against an 11 kHz fastest mode) the alternating DTE is the transverse LTE."""
+    lc = ev_model.stiffness
+    lte = lc.evaluate(np.arange(256) / 256.0, torque_nm).lte_transverse_m
+    dte = _alternating_dte_ptp_m(ev_model, torque_nm)
+    assert dte == pytest.approx(float(np.ptp(lte)), rel=0.2, abs=0.02e-6)
+
+
+def test_tip_relief_minimum_near_the_design_load_reaches_the_dynamics(ev_model):
+    """Harris: the relief sized for 100 N m gives the smallest alternating TE there, in the dynamics too."""
+    low, design, high = (_alternating_dte_ptp_m(ev_model, t) for t in (10.0, 100.0, 190.0))
+    assert design < 0.3 * low and design < 0.3 * high
+
+
+def test_the_imposed_sinusoid_dominates_where_the_teeth_give_a_few_tenths(ev_model):
+    """The paper-style model: the 5 um STE (2 x 5 um / cos beta_b peak-to-peak) sets the alternating DTE at
+    every torque; driven by the teeth it is the torque-dependent loaded TE, an order of magnitude smaller."""
+    sinus = GearDynamics(GEAR)
+    for torque in (10.0, 190.0):
+        imposed = _alternating_dte_ptp_m(sinus, torque)
+        assert imposed > 10e-6
+        assert _alternating_dte_ptp_m(ev_model, torque) < 0.2 * imposed
+
+
+def test_runout_gives_the_once_per_revolution_order():
+    z1 = GEAR.teeth_pinion
+    micro = MeshMicroGeometry(pinion=GearMicroGeometry(runout_eccentricity_um=5.0))
+    model = GearDynamics(GEAR, stiffness=LoadedContact(GEAR, micro, n_torque=8))
+    assert model.excitation.n_cycles == z1
+    every = 8
+    r = model.integrate(
+        model.static_state(100.0), 1200.0, 100.0, n_periods=4 * z1, n_transient=100, trajectory_every=every
+    )
+    x = r.trajectory[:, 4] - r.trajectory[:, 4].mean()
+    spectrum = np.abs(np.fft.rfft(x))
+    orders = np.fft.rfftfreq(x.size, d=every / r.steps_per_period)  # mesh orders
+    peak = orders[np.argmax(spectrum)]
+    assert peak == pytest.approx(1.0 / z1, rel=1e-3)  # the FFT bin nearest 1/z1 (steps_per_period % 8 != 0)
+    # and the mesh order is still there, weaker than the run-out's
+    mesh = spectrum[np.argmin(np.abs(orders - 1.0))]
+    assert 0.02 * spectrum.max() < mesh < spectrum.max()
+
+
+def test_coast_flank_has_its_own_micro_geometry():
+    """Relief on the coast flanks only: drive-flank motion unchanged, coast-flank motion changed."""
+    relief = FlankMicroGeometry(tip_relief_um=20.0, tip_relief_start_roll_angle_deg=25.0)
+    coast_only = MeshMicroGeometry(
+        pinion=GearMicroGeometry(coast=relief), gear=GearMicroGeometry(coast=relief)
+    )
+    plain = GearDynamics(GEAR, stiffness=LoadedContact(GEAR, MeshMicroGeometry(), n_torque=8))
+    modified = GearDynamics(GEAR, stiffness=LoadedContact(GEAR, coast_only, n_torque=8))
+    drive = [_alternating_dte_ptp_m(m, 100.0) for m in (plain, modified)]
+    coast = [_alternating_dte_ptp_m(m, -100.0) for m in (plain, modified)]
+    assert drive[1] == pytest.approx(drive[0], rel=1e-6)
+    assert abs(coast[1] - coast[0]) > 0.5 * coast[0]  # the relief changes the coast flank's loaded TE
+
+
+def test_static_state_uses_the_flank_unloaded_te_and_secant(ev_model):
+    """The quasi-static DTE of the model is the loaded TE plus the bearing deflections and the datum."""
+    lc = ev_model.stiffness
+    phases = np.arange(32) / 32.0
+    qs = ev_model.quasi_static_dte_m(100.0, phases)
+    lte = lc.evaluate(phases, 100.0).lte_transverse_m
+    # the alternating parts agree (the constant parts hold the backlash datum and bearing compliance)
+    assert np.max(np.abs((qs - qs.mean()) - (lte - lte.mean()))) < 0.01e-6
+
+
+def test_a_loaded_contact_without_tables_is_refused():
+    with pytest.raises(ValueError, match="build_tables=True"):
+        GearDynamics(GEAR, stiffness=LoadedContact(GEAR, ev_micro_geometry(GEAR), build_tables=False))
+
+
+def test_env_takes_the_teeth_excitation():
+    import gymnasium as gym
+
+    env = gym.make("ECVTGear-v0", excitation="teeth", cycle="udds", segment_s=20)
+    assert env.unwrapped.dynamics.excitation.kind == "teeth"
+    env.reset(seed=0)
+    for _ in range(5):
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert np.isfinite(reward)
+    with pytest.raises(ValueError, match="micro_geometry acts only"):
+        gym.make("ECVTGear-v0", micro_geometry=MeshMicroGeometry())
