@@ -191,7 +191,7 @@ def build_dynamics(
     gear: Any,
     dynamics: Any,
     mesh_stiffness: float | None = None,
-    excitation: str = "sinusoid",
+    excitation: str = "teeth",
     micro_geometry: Any = None,
 ) -> Any:
     """The ``GearDynamics`` of the gear pair (its stiffness tables are built here, once per environment).

@@ -169,7 +169,7 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
     | ``gear`` | ``None`` | ``HelicalGearPair`` or dict of its fields |
     | ``dynamics`` | ``None`` | ``DynamicParameters`` or dict of its fields |
     | ``mesh_stiffness`` | ``None`` | ``None``: the gear's TVMS table; a float: constant stiffness, N/m |
-    | ``excitation`` | ``"sinusoid"`` | ``"teeth"``: loaded contact drives stiffness, STE, backlash |
+    | ``excitation`` | ``"teeth"`` | loaded contact: stiffness, STE, backlash; ``"sinusoid"``: TVMS + STE |
     | ``micro_geometry`` | ``None`` | ``MeshMicroGeometry`` for ``"teeth"`` (None: ``ev_micro_geometry``) |
     | ``reward_weights`` | ``None`` | ``RewardWeights`` or dict of some of its fields |
     | ``action_type`` | ``"normalized"`` | ``"normalized"`` (box [-1, 1]) or ``"ratio"`` (physical ratio) |
@@ -212,7 +212,10 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
       ``driveline_loss_kw`` and ``vehicle_jerk_mps3``; ``deficit_acceleration`` replaces ``cycle_progress``
       in the observation (same length); segment ends are truncations; ``gear_randomization`` (factors drawn
       per reset from ``np_random``, listed in the reset's ``info["gear_parameters"]``) and ``safety_layer``
-      options; ``rotor_kinetic`` in ``energy_totals``.
+      options; ``rotor_kinetic`` in ``energy_totals``.  The teeth drive the gear mesh
+      (``excitation="teeth"``: the loaded contact of ``ev_micro_geometry``, tip relief and crowning, sets
+      each flank's stiffness, the STE and the backlash; the imposed 5 um sinusoid of 0.1 is
+      ``excitation="sinusoid"``).
       A cycle that drives the gear pair outside the model's range (pinion above 1e5 rpm, or beyond the
       stiffness table's torque) ends the episode with ``info["numerical_failure"]`` and a message.
     * v0 (0.1): first version.
@@ -230,7 +233,7 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
         gear: Any = None,
         dynamics: Any = None,
         mesh_stiffness: float | None = None,
-        excitation: str = "sinusoid",
+        excitation: str = "teeth",
         micro_geometry: Any = None,
         reward_weights: RewardWeights | dict[str, float] | None = None,
         action_type: str = "normalized",
