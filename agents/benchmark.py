@@ -4,8 +4,9 @@
 
 For each cycle the DP schedule (:mod:`.dp`) is computed once on the nominal gear; then each evaluation draw
 ``d`` resets every policy's environment with ``seed=d`` and gear-parameter randomisation
-(:data:`EVAL_RANDOMIZATION`: bearing stiffness, damping, backlash and STE amplitude drawn around the
-nominal values), so that all policies of a draw meet the same hidden gear.  Reported per cycle and policy:
+(:data:`EVAL_RANDOMIZATION`: bearing stiffness, damping and backlash drawn around the nominal values; the
+teeth set the transmission error), so that all policies of a draw meet the same hidden gear.  Reported per
+cycle and policy:
 the mean return, the paired difference to the efficiency rule with its 95 % confidence interval over the
 draws (Student t), the normalised score ``(policy - rule) / (DP - rule)`` per draw (its mean and CI), and the
 per-term breakdown (sums of the reward's signed contributions: energy, NVH, chaos, jerk, unmet).
@@ -34,7 +35,7 @@ from .dp import DPResult, dp_schedule, replay_schedule
 __all__ = ["JerkAwarePolicy", "EVAL_RANDOMIZATION", "TERM_GROUPS", "evaluate_cycle", "main"]
 
 #: gear-parameter spreads of the evaluation draws (relative half-widths, ``ECVTGearEnv(gear_randomization=)``)
-EVAL_RANDOMIZATION = {"bearing_stiffness": 0.1, "damping": 0.2, "backlash": 0.1, "ste_amplitude": 0.2}
+EVAL_RANDOMIZATION = {"bearing_stiffness": 0.1, "damping": 0.2, "backlash": 0.1}
 
 #: the breakdown columns: name -> cost terms whose signed reward contributions are summed
 TERM_GROUPS = {

@@ -84,7 +84,9 @@ def test_safety_layer_moves_an_overspeeding_command_to_the_nearest_safe_one() ->
 
 def test_gear_randomization_draws_from_the_seed_and_keeps_the_nominal_model() -> None:
     spreads = {"bearing_stiffness": 0.2, "damping": 0.3, "backlash": 0.1, "ste_amplitude": 0.2}
-    env = ECVTGearEnv(cycle="hwfet", segment_s=5, gear_randomization=spreads, **SHORT)
+    env = ECVTGearEnv(cycle="hwfet", segment_s=5, gear_randomization=spreads, excitation="sinusoid", **SHORT)
+    with pytest.raises(ValueError, match="ste_amplitude.*excitation='sinusoid'"):
+        ECVTGearEnv(cycle="hwfet", segment_s=5, gear_randomization=spreads, **SHORT)
     nominal = env.nominal_dynamics.params
     _, info_a = env.reset(seed=3)
     drawn_a = env.dynamics.params

@@ -300,6 +300,11 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
                     f"got {self.segment_s}"
                 )
         self.dynamics = _parts.build_dynamics(gear, dynamics, mesh_stiffness, excitation, micro_geometry)
+        if self.dynamics.excitation.kind == "teeth" and "ste_amplitude" in self.gear_randomization:
+            raise ValueError(
+                "gear_randomization['ste_amplitude'] acts only with excitation='sinusoid' (the teeth set the "
+                "transmission error)"
+            )
         #: the gear model as constructed (``dynamics`` is redrawn around it with ``gear_randomization``)
         self.nominal_dynamics = self.dynamics
         self.reward_function = GearReward(reward_weights)
