@@ -169,15 +169,9 @@ def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     """
     if zone_lock == ZONE_AUTO:
         f_delta = delta - min(max(delta, -b), b)
-        if f_delta > 0.0:
-            approach_rate = delta_rate - b_rate
-            damping_share = 1.0
-        elif f_delta < 0.0:
-            approach_rate = delta_rate + b_rate
-            damping_share = 1.0
-        else:
-            approach_rate = delta_rate
-            damping_share = p[P_GAP_DAMPING]
+        damping_share = 1.0 if f_delta != 0.0 else p[P_GAP_DAMPING]
+        side = 1.0 if delta > 0.0 else -1.0
+        approach_rate = delta_rate - (side * b_rate if f_delta != 0.0 else 0.0)
         k_mesh = k_coast if delta < 0.0 else k_drive
     elif zone_lock == ZONE_DRIVE:
         f_delta = delta - b
