@@ -17,13 +17,24 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["CACHE_DIR_ENV", "CACHE_MAX_FILES", "table_cache_dir", "source_digest", "save_npz_atomically"]
+__all__ = [
+    "CACHE_DIR_ENV",
+    "CACHE_MAX_FILES",
+    "SHIPPED_TABLE_DIR",
+    "cached_table_paths",
+    "table_cache_dir",
+    "source_digest",
+    "save_npz_atomically",
+]
 
 #: environment variable naming the cache folder; ``"off"`` (or ``"0"``, ``""``) disables the disk cache
 CACHE_DIR_ENV = "ECVT_GYM_CACHE_DIR"
 _CACHE_FORMAT = 1
 #: most tables of one kind kept on disk (about 70 kB each at the default TVMS grid); the oldest go first
 CACHE_MAX_FILES = 64
+#: read-only tables shipped with the package (the default pair's TVMS and EV loaded contact, written by
+#: ``python -m ecvt_gym.gear.shipped_tables``): a first run reads them instead of compiling the slice kernels
+SHIPPED_TABLE_DIR = Path(__file__).parent / "data" / "tables"
 
 
 def table_cache_dir() -> Path | None:
@@ -37,6 +48,20 @@ def table_cache_dir() -> Path | None:
         return None if value.strip().lower() in ("", "0", "off", "none") else Path(value)
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "ecvt-gym"
+
+
+def cached_table_paths(file_name: str) -> tuple[Path | None, list[Path]]:
+    """Where a table file is looked for: ``(writable user-cache path or None, paths to read in order)``.
+
+    The user cache (:func:`table_cache_dir`) first, then the tables shipped with the package
+    (:data:`SHIPPED_TABLE_DIR`, same file names: a table is found there only for the very gear, grid, code
+    and numpy version it was made with).
+    """
+    folder = table_cache_dir()
+    user = None if folder is None else folder / file_name
+    reads = [] if user is None else [user]
+    reads.append(SHIPPED_TABLE_DIR / file_name)
+    return user, reads
 
 
 @lru_cache(maxsize=4)

@@ -34,7 +34,7 @@ from ecvt_gym.gear._loaded_contact_kernel import (
     build_loaded_tables,
     loaded_contact_many,
 )
-from ecvt_gym.gear._table_cache import save_npz_atomically, source_digest, table_cache_dir
+from ecvt_gym.gear._table_cache import cached_table_paths, save_npz_atomically, source_digest
 from ecvt_gym.gear.contact_lines import MESH_BASE_RADIUS_PINION, MESH_COS_BETA_B
 from ecvt_gym.gear.geometry import HelicalGearPair
 from ecvt_gym.gear.micro_geometry import MeshMicroGeometry, pack_micro_geometry
@@ -151,12 +151,13 @@ def _cached_tables(gear, micro, n_phase, n_torque, t_min, t_max, n_gauss):
         "secant_n_per_m": (2, n_cycles, n_torque, n_phase),
         "tangent_n_per_m": (2, n_cycles, n_torque, n_phase),
     }
-    folder = table_cache_dir()
-    path = None
+    key = _cache_key(gear, micro, n_phase, n_torque, t_min, t_max, n_gauss)
+    path, reads = cached_table_paths(f"ltca-{key}.npz")
     arrays = None
-    if folder is not None:
-        path = folder / f"ltca-{_cache_key(gear, micro, n_phase, n_torque, t_min, t_max, n_gauss)}.npz"
-        arrays = _load(path, shapes)
+    for candidate in reads:
+        arrays = _load(candidate, shapes)
+        if arrays is not None:
+            break
     if arrays is None:
         out = np.empty((2, n_cycles, n_torque, n_phase, OUT_SIZE))
         build_loaded_tables(

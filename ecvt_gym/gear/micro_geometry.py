@@ -39,6 +39,7 @@ from ecvt_gym._validation import (
     check_int_range,
     check_non_negative,
     check_positive,
+    check_range,
 )
 from ecvt_gym.gear._loaded_contact_kernel import (
     MG_CROWNING,
@@ -519,16 +520,22 @@ def harris_tip_relief_um(gear: HelicalGearPair, design_torque_nm: float) -> floa
     """Harris's (1958) rule: the tip relief that minimises the LTE variation at a load is about the static
     tooth deflection there; here the mean slice-TVMS deflection at ``design_torque_nm`` (transverse, um).
 
+    The mean stiffness is the phase mean of the TVMS table at the torque (linear in ln T; within 2e-5 of the
+    exact slice integral's mean on the default pair), so the rule needs no kernel beyond the table.
+
     :param gear: the pair.
-    :param design_torque_nm: pinion design torque, > 0.
+    :param design_torque_nm: pinion design torque, > 0 and within the table (2000 N m).
     """
     from ecvt_gym.gear.tvms import MeshStiffness
 
     torque = check_positive("design_torque_nm", design_torque_nm, "N m")
+    ms = MeshStiffness(gear)
+    torque = check_range("design_torque_nm", torque, 0.0, ms.torque_max_nm, unit="N m", low_inclusive=False)
+    k_mean = float(np.interp(math.log(torque), ms.ln_torque_grid, ms.table_n_per_m.mean(axis=1)))
     geo = gear.geometry
     cb = math.cos(geo.base_helix_angle_rad)
     f_n = torque / (geo.base_radius_pinion_m * cb)
-    return f_n / MeshStiffness(gear).mean_n_per_m(torque) / cb * 1e6
+    return f_n / k_mean / cb * 1e6
 
 
 def ev_micro_geometry(

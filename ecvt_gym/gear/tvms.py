@@ -66,7 +66,7 @@ from ecvt_gym.gear._slice_kernel import (
     SV_TORQUE_MIN,
     slot_slices,
 )
-from ecvt_gym.gear._table_cache import save_npz_atomically, source_digest, table_cache_dir
+from ecvt_gym.gear._table_cache import cached_table_paths, save_npz_atomically, source_digest
 from ecvt_gym.gear.contact_lines import (
     MESH_BASE_PITCH,
     MESH_BASE_RADIUS_PINION,
@@ -307,12 +307,12 @@ def _store_cached(path: Path, fit1: SliceStiffnessFit, fit2: SliceStiffnessFit, 
 def _cached_build(
     gear: HelicalGearPair, n_phase: int, n_torque: int, t_min: float, t_max: float, n_gauss: int
 ):
-    folder = table_cache_dir()
-    path = None
+    path, reads = cached_table_paths(f"tvms-{_cache_key(gear, n_phase, n_torque, t_min, t_max, n_gauss)}.npz")
     cached = None
-    if folder is not None:
-        path = folder / f"tvms-{_cache_key(gear, n_phase, n_torque, t_min, t_max, n_gauss)}.npz"
-        cached = _load_cached(path, n_phase, n_torque)
+    for candidate in reads:
+        cached = _load_cached(candidate, n_phase, n_torque)
+        if cached is not None:
+            break
     if cached is not None:
         fit1, fit2, ln_grid, table = cached
     else:
