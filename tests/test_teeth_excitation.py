@@ -134,3 +134,31 @@ def test_env_takes_the_teeth_excitation():
         assert np.isfinite(reward)
     with pytest.raises(ValueError, match="micro_geometry acts only"):
         gym.make("ECVTGear-v0", micro_geometry=MeshMicroGeometry())
+
+
+def _dte_spectrum(model, torque_nm, speed_rpm, n_periods, every=8):
+    r = model.integrate(
+        model.static_state(torque_nm), speed_rpm, torque_nm, n_periods=n_periods, n_transient=100,
+        trajectory_every=every,
+    )  # fmt: skip
+    x = r.trajectory[:, 4] - r.trajectory[:, 4].mean()
+    return np.fft.rfftfreq(x.size, d=every / r.steps_per_period), np.abs(np.fft.rfft(x))
+
+
+def test_pitch_error_pattern_gives_its_order_and_mesh_sidebands():
+    """Single pitch deviations varying twice per pinion revolution: the DTE line at order 2/z1 and the
+    sidebands 1 +/- 2/z1 of the mesh order, not at 1 +/- 1/z1."""
+    z1 = GEAR.teeth_pinion
+    i = np.arange(z1)
+    pattern = 3.0 * np.sin(2.0 * np.pi * 2.0 * i / z1)
+    flank = FlankMicroGeometry(single_pitch_deviations_um=tuple(float(v) for v in pattern - pattern.mean()))
+    micro = MeshMicroGeometry(pinion=GearMicroGeometry(drive=flank, coast=flank))
+    model = GearDynamics(GEAR, stiffness=LoadedContact(GEAR, micro, n_torque=8))
+    orders, spectrum = _dte_spectrum(model, 100.0, 1200.0, 4 * z1)
+
+    def at(order):
+        return spectrum[np.argmin(np.abs(orders - order))]
+
+    assert orders[np.argmax(spectrum)] == pytest.approx(2.0 / z1, rel=1e-3)
+    for side in (1.0 - 2.0 / z1, 1.0 + 2.0 / z1):
+        assert at(side) > 10.0 * max(at(1.0 - 1.0 / z1), at(1.0 + 1.0 / z1))
