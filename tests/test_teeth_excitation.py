@@ -162,3 +162,23 @@ def test_pitch_error_pattern_gives_its_order_and_mesh_sidebands():
     assert orders[np.argmax(spectrum)] == pytest.approx(2.0 / z1, rel=1e-3)
     for side in (1.0 - 2.0 / z1, 1.0 + 2.0 / z1):
         assert at(side) > 10.0 * max(at(1.0 - 1.0 / z1), at(1.0 + 1.0 / z1))
+
+
+def test_backlash_sweep_shares_the_teeth_tables(ev_model):
+    """The excitation table widens the nominal backlash, so one table serves a sweep over it."""
+    from ecvt_gym.analysis import bifurcation_sweep
+
+    res = bifurcation_sweep(
+        6000.0, 100.0, n_transient=20, n_record=10, progress=False, parameter="half_backlash_m",
+        parameter_values=[30e-6, 50e-6, 70e-6], model=ev_model, classify=False,
+    )  # fmt: skip
+    # in drive contact the mean DTE moves with the backlash datum b / cos(beta_b), one for one
+    cb = np.cos(GEAR.geometry.base_helix_angle_rad)
+    np.testing.assert_allclose(np.diff(np.ravel(res.dte_mean_m)), 20e-6 / cb, rtol=1e-3)
+
+
+def test_interfering_backlash_is_refused():
+    micro = MeshMicroGeometry(pinion=GearMicroGeometry(runout_eccentricity_um=5.0))
+    lc = LoadedContact(GEAR, micro, n_torque=8)
+    with pytest.raises(ValueError, match="half_backlash_m must be at least"):
+        GearDynamics(GEAR, DynamicParameters(half_backlash_m=0.0), stiffness=lc)

@@ -78,7 +78,7 @@ N_PARAM = 23
 # --- excitation table: the teeth-driven STE and half backlash over the error period (see force_law) ----
 EXC_STE = 0  # flank-mean unloaded transmission error e_m = (e_d + e_c) / 2 along the tooth normal (m)
 EXC_STE_RATE = 1  # de_m/dphase (m per mesh cycle)
-EXC_HALF_BACKLASH = 2  # effective half backlash b + (u_d + u_c) / 2 (m): the flanks' unloaded TE widens it
+EXC_HALF_BACKLASH = 2  # widening of the half backlash by the flanks' unloaded TE, (u_d + u_c) / 2 (m)
 EXC_HALF_BACKLASH_RATE = 3  # its rate per mesh cycle (m per cycle)
 N_EXC_ROWS = 4
 

@@ -45,8 +45,9 @@ class MeshExcitation:
     :ivar drive_table_n_per_m: (n_torque, n_phase) drive-flank mesh stiffness along the tooth normal (N/m).
     :ivar flank_table_n_per_m: (n_torque, 2 n_phase) both flanks as the kernels read them (coast mirrored).
     :ivar ln_torque_grid: (n_torque,) ln of the rows' torques (N m).
-    :ivar table: (N_EXC_ROWS, n_cycles n_phase) STE, its rate, half backlash, its rate (m, m per mesh cycle)
-        over the error period; (N_EXC_ROWS, 1) zeros for the sinusoid (not read).
+    :ivar table: (N_EXC_ROWS, n_cycles n_phase) STE, its rate, the widening of the half backlash, its rate
+        (m, m per mesh cycle) over the error period; (N_EXC_ROWS, 1) zeros for the sinusoid (not read).  It
+        does not depend on the model's parameters (the nominal half backlash is added where it is read).
     :ivar n_cycles: mesh cycles the table spans (0 for the sinusoid).
     """
 
@@ -66,10 +67,8 @@ class MeshExcitation:
         x = (phase / self.n_cycles) % 1.0 * n
         grid = np.arange(n + 1)
         e = float(np.interp(x, grid, np.append(self.table[EXC_STE], self.table[EXC_STE, 0])))
-        b = float(
-            np.interp(x, grid, np.append(self.table[EXC_HALF_BACKLASH], self.table[EXC_HALF_BACKLASH, 0]))
-        )
-        return e, b
+        widening = np.append(self.table[EXC_HALF_BACKLASH], self.table[EXC_HALF_BACKLASH, 0])
+        return e, params.half_backlash_m + float(np.interp(x, grid, widening))
 
     def ste_bound_m(self, params: Any) -> float:
         """Largest |STE| (m)."""
@@ -81,7 +80,19 @@ class MeshExcitation:
         """Largest half backlash (m)."""
         if self.n_cycles == 0:
             return float(params.half_backlash_m)
-        return float(self.table[EXC_HALF_BACKLASH].max())
+        return float(params.half_backlash_m + self.table[EXC_HALF_BACKLASH].max())
+
+    def check_backlash(self, params: Any) -> None:
+        """Refuse a half backlash that the flanks' unloaded TE closes (the teeth would interfere)."""
+        if self.n_cycles == 0:
+            return
+        least = params.half_backlash_m + float(self.table[EXC_HALF_BACKLASH].min())
+        if least < 0.0:
+            raise ValueError(
+                f"half_backlash_m must be at least {-float(self.table[EXC_HALF_BACKLASH].min()):.6g} m with "
+                f"this micro-geometry (the flanks' unloaded TE closes the backlash to {least * 1e6:.3g} um: "
+                f"the teeth would interfere), got {params.half_backlash_m!r}"
+            )
 
 
 def _read_only(*arrays: np.ndarray) -> None:
@@ -132,13 +143,12 @@ def _periodic_rate(values: np.ndarray, n_phase: int) -> np.ndarray:
     return (np.roll(values, -1) - np.roll(values, 1)) * (0.5 * n_phase)
 
 
-def mesh_excitation(stiffness: Any, half_backlash_m: float) -> MeshExcitation:
+def mesh_excitation(stiffness: Any) -> MeshExcitation:
     """The excitation tables of a stiffness source (see the module docstring).
 
     :param stiffness: a :class:`ecvt_gym.gear.LoadedContact` (teeth-driven), or what the slice-TVMS model
         takes: a :class:`ecvt_gym.gear.MeshStiffness`, a ``(table_n_per_m, ln_torque_grid)`` pair or a
         constant in N/m.
-    :param half_backlash_m: the nominal half backlash b (m) the flanks' unloaded TE widens.
     """
     lc_tables = getattr(stiffness, "tables", None) if hasattr(stiffness, "micro_geometry") else None
     if hasattr(stiffness, "micro_geometry") and lc_tables is None:
@@ -162,18 +172,12 @@ def mesh_excitation(stiffness: Any, half_backlash_m: float) -> MeshExcitation:
     u_coast = u[1].reshape(-1)
     exc = np.empty((N_EXC_ROWS, n_cycles * n_phase))
     exc[EXC_STE] = 0.5 * (u_drive - u_coast)
-    exc[EXC_HALF_BACKLASH] = half_backlash_m + 0.5 * (u_drive + u_coast)
+    exc[EXC_HALF_BACKLASH] = 0.5 * (u_drive + u_coast)
     exc[EXC_STE_RATE] = _periodic_rate(exc[EXC_STE], n_phase)
     exc[EXC_HALF_BACKLASH_RATE] = _periodic_rate(exc[EXC_HALF_BACKLASH], n_phase)
     if not (np.all(np.isfinite(flank)) and np.all(flank > 0.0) and np.all(np.isfinite(exc))):
         raise ValueError(
             "the loaded-contact tables must be finite with a positive secant stiffness everywhere"
-        )
-    if exc[EXC_HALF_BACKLASH].min() < 0.0:
-        raise ValueError(
-            f"the flanks' unloaded TE closes the backlash (half backlash b + (u_d + u_c)/2 reaches "
-            f"{exc[EXC_HALF_BACKLASH].min() * 1e6:.3g} um < 0): the teeth would interfere; raise "
-            "half_backlash_m"
         )
     grid = np.ascontiguousarray(lc_tables.ln_torque_grid, dtype=np.float64)
     _read_only(drive, flank, grid, exc)

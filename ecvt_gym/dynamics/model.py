@@ -124,7 +124,8 @@ class GearDynamics:
         self.params = params
         self.stiffness = stiffness
         #: the mesh excitation: ``excitation.kind`` is "teeth" or "sinusoid"
-        self.excitation: MeshExcitation = mesh_excitation(stiffness, params.half_backlash_m)
+        self.excitation: MeshExcitation = mesh_excitation(stiffness)
+        self.excitation.check_backlash(params)
         #: drive-flank mesh stiffness (n_torque, n_phase) along the tooth normal (N/m) and its ln|T| grid
         self.table_n_per_m = self.excitation.drive_table_n_per_m
         self.ln_torque_grid = self.excitation.ln_torque_grid

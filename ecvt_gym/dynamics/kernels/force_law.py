@@ -115,8 +115,9 @@ def excitation_at(phase, p, excitation):
     """The excitation at mesh ``phase`` (cycles): ``(e, de/dphase, b, db/dphase)`` in m and m per cycle.
 
     :param excitation: float64 (N_EXC_ROWS, n) the teeth-driven table over ``p[P_EXCITATION_CYCLES]`` mesh
-        cycles (periodic, linear between columns); with ``P_EXCITATION_CYCLES = 0`` (any shape, not read) the
-        sinusoid of ``P_STE_AMPLITUDE``, ``P_STE_PHASE`` and the constant ``P_HALF_BACKLASH``.
+        cycles (periodic, linear between columns; its backlash rows widen ``P_HALF_BACKLASH``); with
+        ``P_EXCITATION_CYCLES = 0`` (any shape, not read) the sinusoid of ``P_STE_AMPLITUDE``,
+        ``P_STE_PHASE`` and the constant ``P_HALF_BACKLASH``.
     """
     n_cycles = p[P_EXCITATION_CYCLES]
     if n_cycles == 0.0:
@@ -128,7 +129,8 @@ def excitation_at(phase, p, excitation):
     return (
         gp * excitation[EXC_STE, j0] + fp * excitation[EXC_STE, j1],
         gp * excitation[EXC_STE_RATE, j0] + fp * excitation[EXC_STE_RATE, j1],
-        gp * excitation[EXC_HALF_BACKLASH, j0] + fp * excitation[EXC_HALF_BACKLASH, j1],
+        p[P_HALF_BACKLASH]
+        + (gp * excitation[EXC_HALF_BACKLASH, j0] + fp * excitation[EXC_HALF_BACKLASH, j1]),
         gp * excitation[EXC_HALF_BACKLASH_RATE, j0] + fp * excitation[EXC_HALF_BACKLASH_RATE, j1],
     )
 
