@@ -126,14 +126,18 @@ def test_a_loaded_contact_without_tables_is_refused():
 def test_env_takes_the_teeth_excitation():
     import gymnasium as gym
 
-    env = gym.make("ECVTGear-v0", excitation="teeth", cycle="udds", segment_s=20)
-    assert env.unwrapped.dynamics.excitation.kind == "teeth"
+    env = gym.make("ECVTGear-v0", cycle="udds", segment_s=20)
+    assert env.unwrapped.dynamics.excitation.kind == "teeth"  # the default
     env.reset(seed=0)
     for _ in range(5):
         _, reward, terminated, truncated, info = env.step(env.action_space.sample())
         assert np.isfinite(reward)
     with pytest.raises(ValueError, match="micro_geometry acts only"):
-        gym.make("ECVTGear-v0", micro_geometry=MeshMicroGeometry())
+        gym.make("ECVTGear-v0", excitation="sinusoid", micro_geometry=MeshMicroGeometry())
+    with pytest.raises(ValueError, match="mesh_stiffness needs excitation='sinusoid'"):
+        gym.make("ECVTGear-v0", mesh_stiffness=3e8)
+    plain = gym.make("ECVTGear-v0", micro_geometry=MeshMicroGeometry())
+    assert np.abs(plain.unwrapped.dynamics.excitation.table).max() == 0.0  # perfect flanks: no STE
 
 
 def _dte_spectrum(model, torque_nm, speed_rpm, n_periods, every=8):
