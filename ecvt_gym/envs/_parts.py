@@ -213,7 +213,8 @@ def build_dynamics(
     if mesh_stiffness is not None:
         if excitation == "teeth":
             raise ValueError(
-                "mesh_stiffness must be None with excitation='teeth' (the loaded contact sets it)"
+                "mesh_stiffness needs excitation='sinusoid' (with excitation='teeth' the loaded contact "
+                "sets the stiffness)"
             )
         stiffness = check_range("mesh_stiffness", mesh_stiffness, 1e5, 1e12, "N/m")
     if excitation == "teeth":
