@@ -197,3 +197,16 @@ def quick_parser(description: str) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--quick", action="store_true", help="short runs: a smoke test of the script")
     return parser
+
+
+def run_script(run: Callable[..., list[Measure]], doc: str, title: str) -> list[Measure]:
+    """The command line of a benchmark script: parse ``--quick``, run, print the table; returns the measures.
+
+    :param run: the script's ``run(quick=...)``.
+    :param doc: the script's module docstring (its first line is the ``--help`` description).
+    :param title: the table's title.
+    """
+    args = quick_parser(doc.splitlines()[0]).parse_args()
+    measures = run(quick=args.quick)
+    print_table(measures, title)
+    return measures

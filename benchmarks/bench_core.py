@@ -22,7 +22,7 @@ import numpy as np
 
 from ecvt_gym.dynamics import GearDynamics
 
-from ._common import Measure, best_time, load_average, print_table, quick_parser
+from ._common import Measure, best_time, load_average, run_script
 from .latency_floor import (
     CRITICAL_PATH_OPS,
     CRITICAL_PATH_OPS_AS_WRITTEN,
@@ -32,7 +32,6 @@ from .latency_floor import (
     linear_floor_stretch,
     measure_latencies_cycles,
     needed_work_stretch,
-    tabulated_stretch,
 )
 from .reference_models import PythonGearModel, kernel_dte_samples, solve_ivp_stretch
 
@@ -84,7 +83,9 @@ def ablation_ns_per_step(
         "linear floor": lambda n: linear_floor_stretch(
             model, x0, op.speed_rpm, op.torque_nm, k_mean, n, n_steps
         ),
-        "tabulated STE+TVMS": lambda n: tabulated_stretch(model, x0, op.speed_rpm, op.torque_nm, n, n_steps),
+        "tabulated STE+TVMS": lambda n: needed_work_stretch(
+            model, x0, op.speed_rpm, op.torque_nm, n, n_steps, tabulated=True
+        ),
         "on-the-fly sin/cos, row blended once": lambda n: needed_work_stretch(
             model, x0, op.speed_rpm, op.torque_nm, n, n_steps
         ),
@@ -350,11 +351,5 @@ def run(quick: bool = False) -> list[Measure]:
     return out
 
 
-def main() -> None:
-    args = quick_parser(__doc__.splitlines()[0]).parse_args()
-    measures = run(quick=args.quick)
-    print_table(measures, "core: one trajectory, references, latency limit")
-
-
 if __name__ == "__main__":
-    main()
+    run_script(run, __doc__, "core: one trajectory, references, latency limit")

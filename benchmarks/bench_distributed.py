@@ -23,7 +23,7 @@ from ecvt_gym.analysis import bifurcation_sweep
 from ecvt_gym.distributed import RayBackend, map_chunks, ray_available
 from ecvt_gym.dynamics import GearDynamics
 
-from ._common import Measure, load_average, print_table, quick_parser
+from ._common import Measure, load_average, run_script
 
 SECTION = "distributed"
 
@@ -133,10 +133,5 @@ def run(quick: bool = False) -> list[Measure]:
     return out
 
 
-def main() -> None:
-    args = quick_parser(__doc__.splitlines()[0]).parse_args()
-    print_table(run(quick=args.quick), "distributed: local against Ray")
-
-
 if __name__ == "__main__":
-    main()
+    run_script(run, __doc__, "distributed: local against Ray")

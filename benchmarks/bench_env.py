@@ -24,7 +24,7 @@ import gymnasium
 import ecvt_gym  # noqa: F401  (registers ECVTGear-v0)
 from ecvt_gym.envs.ecvt_gear import ECVTGearEnv
 
-from ._common import Measure, load_average, print_table, quick_parser
+from ._common import Measure, load_average, run_script
 
 SECTION = "env"
 
@@ -264,10 +264,5 @@ def run(quick: bool = False) -> list[Measure]:
     return out
 
 
-def main() -> None:
-    args = quick_parser(__doc__.splitlines()[0]).parse_args()
-    print_table(run(quick=args.quick), "env: steps per second, PPO training")
-
-
 if __name__ == "__main__":
-    main()
+    run_script(run, __doc__, "env: steps per second, PPO training")

@@ -34,6 +34,19 @@ from ._common import Measure, load_average, machine_info, markdown_table, print_
 OUTPUT = Path(__file__).resolve().parent / "RESULTS_orbits.md"
 
 
+def _frequency_sweep(osc: SingleDofBacklash, ratios: np.ndarray, direction: str):
+    """Bifurcation sweep of the single-DOF oscillator over frequency ratios Omega (300+64 periods a point)."""
+    return bifurcation_sweep(
+        [osc.speed_rpm(w) for w in ratios],
+        osc.torque_nm(),
+        direction=direction,
+        n_transient=300,
+        n_record=64,
+        model=osc.model,
+        progress=False,
+    )
+
+
 def _timed(fn):
     """(result, wall s, CPU s of the process over the Numba threads, load average at the start)."""
     load = load_average()[0]
@@ -162,15 +175,7 @@ def run(quick: bool = False) -> list[Measure]:
     pd = min(b2.points("period_doubling"))
     pd_point = next(sp for sp in b2.special_points if sp.parameter_value == pd)
     omegas = np.arange(0.55, 0.80, 0.005)
-    down = bifurcation_sweep(
-        [osc2.speed_rpm(w) for w in omegas],
-        osc2.torque_nm(),
-        direction="down",
-        n_transient=300,
-        n_record=64,
-        model=osc2.model,
-        progress=False,
-    )
+    down = _frequency_sweep(osc2, omegas, "down")
     w = np.array([osc2.frequency_ratio(v) for v in down.speeds_rpm])
     jump = float(w[down.contact_loss_share == 0.0].max())
     out.append(
@@ -187,15 +192,7 @@ def run(quick: bool = False) -> list[Measure]:
         )
     )
     up_w = np.arange(1.15, 1.30, 0.005)
-    up = bifurcation_sweep(
-        [osc2.speed_rpm(v) for v in up_w],
-        osc2.torque_nm(),
-        direction="up",
-        n_transient=300,
-        n_record=64,
-        model=osc2.model,
-        progress=False,
-    )
+    up = _frequency_sweep(osc2, up_w, "up")
     first_2t = float(up_w[np.argmax(up.codes == 2)])
     mu = pd_point.orbit.multipliers[np.argmin(np.abs(pd_point.orbit.multipliers + 1.0))]
     out.append(

@@ -18,7 +18,7 @@ import sys
 import tempfile
 import time
 
-from ._common import REPO_ROOT, Measure, load_average, print_table, quick_parser
+from ._common import REPO_ROOT, Measure, load_average, run_script
 
 SECTION = "startup"
 FIRST_STEP = (
@@ -91,10 +91,5 @@ def run(quick: bool = False) -> list[Measure]:
     return out
 
 
-def main() -> None:
-    args = quick_parser(__doc__.splitlines()[0]).parse_args()
-    print_table(run(quick=args.quick), "start-up: cached and cold")
-
-
 if __name__ == "__main__":
-    main()
+    run_script(run, __doc__, "start-up: cached and cold")

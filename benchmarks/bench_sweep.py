@@ -25,7 +25,7 @@ import numpy as np
 from ecvt_gym.analysis import bifurcation_sweep
 from ecvt_gym.dynamics import GearDynamics
 
-from ._common import Measure, load_average, print_table, quick_parser
+from ._common import Measure, load_average, run_script
 
 SECTION = "sweep"
 PAPER_SPEEDS_RPM = (2000.0, 16000.0)
@@ -233,10 +233,5 @@ def run(quick: bool = False) -> list[Measure]:
     return out
 
 
-def main() -> None:
-    args = quick_parser(__doc__.splitlines()[0]).parse_args()
-    print_table(run(quick=args.quick), "sweep: threads and the paper-scale diagram")
-
-
 if __name__ == "__main__":
-    main()
+    run_script(run, __doc__, "sweep: threads and the paper-scale diagram")

@@ -26,7 +26,7 @@ import numpy as np
 
 import ecvt_gym  # noqa: F401  (registers ECVTGear-v0)
 
-from ._common import Measure, load_average, print_table, quick_parser
+from ._common import Measure, load_average, run_script
 
 SECTION = "vector"
 N_ENVS = 4
@@ -128,10 +128,5 @@ def run(quick: bool = False) -> list[Measure]:
     return out
 
 
-def main() -> None:
-    args = quick_parser(__doc__.splitlines()[0]).parse_args()
-    print_table(run(quick=args.quick), "vector env: native against SyncVectorEnv")
-
-
 if __name__ == "__main__":
-    main()
+    run_script(run, __doc__, "vector env: native against SyncVectorEnv")

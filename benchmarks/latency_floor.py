@@ -26,30 +26,7 @@ import numpy as np
 from numba import njit
 
 from ecvt_gym.dynamics import GearDynamics
-from ecvt_gym.dynamics._layout import (
-    N_STATE,
-    P_BASE_RADIUS_P,
-    P_C_MESH,
-    P_C_Y_G,
-    P_C_Y_P,
-    P_C_Z_G,
-    P_C_Z_P,
-    P_COS_BETA_B,
-    P_GAP_DAMPING,
-    P_HALF_BACKLASH,
-    P_K_Y_G,
-    P_K_Y_P,
-    P_K_Z_G,
-    P_K_Z_P,
-    P_MASS_E,
-    P_MASS_G,
-    P_MASS_P,
-    P_SIN_BETA_B,
-    P_STE_AMPLITUDE,
-    P_STE_PHASE,
-    P_TEETH_P,
-    S_X,
-)
+from ecvt_gym.dynamics import _layout as L
 
 __all__ = [
     "measure_clock_ghz",
@@ -60,7 +37,6 @@ __all__ = [
     "CRITICAL_PATH_OPS_LINEAR",
     "linear_floor_stretch",
     "needed_work_stretch",
-    "tabulated_stretch",
     "blended_row",
     "MUL_LATENCY_CYCLES",
 ]
@@ -170,24 +146,42 @@ def critical_path_cycles(latencies: dict[str, float], ops: dict[str, int] | None
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _linear_rhs(s, p, k_mesh, dtdp, q, force_x, ds):
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    delta = (s[4] + s[1] - s[3]) * cb + (s[0] - s[2]) * sb
-    delta_rate = (s[9] + s[6] - s[8]) * cb + (s[5] - s[7]) * sb
-    f_normal = k_mesh * (delta - p[P_HALF_BACKLASH]) + p[P_C_MESH] * delta_rate
-    f_axial = f_normal * sb
-    f_loa = f_normal * cb
+def _normal_projection(s, offset, cb, sb):
+    """Mesh deflection (``offset`` 0, m) or its rate (``offset`` 5, m/s) along the tooth normal, STE aside."""
+    return (s[offset + 4] + s[offset + 1] - s[offset + 3]) * cb + (s[offset] - s[offset + 2]) * sb
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _zone(delta, half_backlash):
+    """Contact zone of a deflection (m): 1 drive flank, -1 back flank, 0 inside the backlash."""
+    return 1 if delta > half_backlash else (-1 if delta < -half_backlash else 0)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _motion_rhs(s, f_normal, p, dtdp, q, force_x, ds):
+    """d(state)/d(phase) from the mesh force along the tooth normal (N): the part every floor shares."""
+    f_axial = f_normal * p[L.P_SIN_BETA_B]
+    f_loa = f_normal * p[L.P_COS_BETA_B]
     ds[0] = s[5] * dtdp
     ds[1] = s[6] * dtdp
     ds[2] = s[7] * dtdp
     ds[3] = s[8] * dtdp
     ds[4] = s[9] * dtdp
-    ds[5] = (-f_axial - p[P_C_Y_P] * s[5] - p[P_K_Y_P] * s[0]) * q[0]
-    ds[6] = (-f_loa - p[P_C_Z_P] * s[6] - p[P_K_Z_P] * s[1]) * q[0]
-    ds[7] = (f_axial - p[P_C_Y_G] * s[7] - p[P_K_Y_G] * s[2]) * q[1]
-    ds[8] = (f_loa - p[P_C_Z_G] * s[8] - p[P_K_Z_G] * s[3]) * q[1]
+    ds[5] = (-f_axial - p[L.P_C_Y_P] * s[5] - p[L.P_K_Y_P] * s[0]) * q[0]
+    ds[6] = (-f_loa - p[L.P_C_Z_P] * s[6] - p[L.P_K_Z_P] * s[1]) * q[0]
+    ds[7] = (f_axial - p[L.P_C_Y_G] * s[7] - p[L.P_K_Y_G] * s[2]) * q[1]
+    ds[8] = (f_loa - p[L.P_C_Z_G] * s[8] - p[L.P_K_Z_G] * s[3]) * q[1]
     ds[9] = (force_x - f_loa) * q[2]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _linear_rhs(s, p, k_mesh, dtdp, q, force_x, ds):
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    delta = _normal_projection(s, 0, cb, sb)
+    delta_rate = _normal_projection(s, 5, cb, sb)
+    f_normal = k_mesh * (delta - p[L.P_HALF_BACKLASH]) + p[L.P_C_MESH] * delta_rate
+    _motion_rhs(s, f_normal, p, dtdp, q, force_x, ds)
 
 
 @njit(cache=True, nogil=True)
@@ -196,16 +190,16 @@ def _linear_floor_core(state, n_total_steps, h, p, k_mesh, dtdp, q, force_x, k1,
     sixth = h / 6.0
     for _ in range(n_total_steps):
         _linear_rhs(state, p, k_mesh, dtdp, q, force_x, k1)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             tmp[i] = state[i] + half * k1[i]
         _linear_rhs(tmp, p, k_mesh, dtdp, q, force_x, k2)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             tmp[i] = state[i] + half * k2[i]
         _linear_rhs(tmp, p, k_mesh, dtdp, q, force_x, k3)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             tmp[i] = state[i] + h * k3[i]
         _linear_rhs(tmp, p, k_mesh, dtdp, q, force_x, k4)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             state[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
@@ -230,8 +224,8 @@ def linear_floor_stretch(
     """
     p = model.packed_parameters(torque_nm)
     s = np.array(state, dtype=np.float64)
-    dtdp = 60.0 / (p[P_TEETH_P] * speed_rpm)
-    work = [np.empty(N_STATE) for _ in range(5)]
+    dtdp = 60.0 / (p[L.P_TEETH_P] * speed_rpm)
+    work = [np.empty(L.N_STATE) for _ in range(5)]
     _linear_floor_core(
         s,
         n_periods * steps_per_period,
@@ -240,7 +234,7 @@ def linear_floor_stretch(
         mesh_stiffness_n_per_m,
         dtdp,
         _inverse_mass_factors(p, dtdp),
-        torque_nm / p[P_BASE_RADIUS_P],
+        torque_nm / p[L.P_BASE_RADIUS_P],
         *work,
     )
     return s
@@ -248,7 +242,7 @@ def linear_floor_stretch(
 
 def _inverse_mass_factors(p: np.ndarray, dtdp: float) -> np.ndarray:
     """dt/dphase over the pinion, gear and equivalent masses: the divisions folded out of the loop."""
-    return np.array([dtdp / p[P_MASS_P], dtdp / p[P_MASS_G], dtdp / p[P_MASS_E]])
+    return np.array([dtdp / p[L.P_MASS_P], dtdp / p[L.P_MASS_G], dtdp / p[L.P_MASS_E]])
 
 
 def blended_row(model: GearDynamics, torque_nm: float, coast: bool = False) -> np.ndarray:
@@ -281,31 +275,28 @@ def _row_lookup(row, n_phase, phase):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _needed_rhs(s, phase, e, e_rate, p, row_drive, row_coast, n_phase, dtdp, q, force_x, ds):
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    b = p[P_HALF_BACKLASH]
-    delta = (s[4] + s[1] - s[3]) * cb + (s[0] - s[2]) * sb - e
-    delta_rate = (s[9] + s[6] - s[8]) * cb + (s[5] - s[7]) * sb - e_rate
+def _contact_terms(s, e, e_rate, p):
+    """Deflection delta (m), dead-zone deflection f(delta) (m) and mesh damping force (N): the contact law."""
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    b = p[L.P_HALF_BACKLASH]
+    delta = _normal_projection(s, 0, cb, sb) - e
+    delta_rate = _normal_projection(s, 5, cb, sb) - e_rate
     f_delta = delta - min(max(delta, -b), b)
-    share = 1.0 if f_delta != 0.0 else p[P_GAP_DAMPING]
+    share = 1.0 if f_delta != 0.0 else p[L.P_GAP_DAMPING]
+    return delta, f_delta, p[L.P_C_MESH] * delta_rate * share
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _needed_rhs(s, phase, e, e_rate, fixed, ds):
+    # fixed: what stays constant over the stretch (the same tuple for the four stages)
+    p, row_drive, row_coast, n_phase, dtdp, q, force_x = fixed
+    delta, f_delta, damping_force = _contact_terms(s, e, e_rate, p)
     if delta < 0.0:
         k_mesh = _row_lookup(row_coast, n_phase, -phase)
     else:
         k_mesh = _row_lookup(row_drive, n_phase, phase)
-    f_normal = k_mesh * f_delta + p[P_C_MESH] * delta_rate * share
-    f_axial = f_normal * sb
-    f_loa = f_normal * cb
-    ds[0] = s[5] * dtdp
-    ds[1] = s[6] * dtdp
-    ds[2] = s[7] * dtdp
-    ds[3] = s[8] * dtdp
-    ds[4] = s[9] * dtdp
-    ds[5] = (-f_axial - p[P_C_Y_P] * s[5] - p[P_K_Y_P] * s[0]) * q[0]
-    ds[6] = (-f_loa - p[P_C_Z_P] * s[6] - p[P_K_Z_P] * s[1]) * q[0]
-    ds[7] = (f_axial - p[P_C_Y_G] * s[7] - p[P_K_Y_G] * s[2]) * q[1]
-    ds[8] = (f_loa - p[P_C_Z_G] * s[8] - p[P_K_Z_G] * s[3]) * q[1]
-    ds[9] = (force_x - f_loa) * q[2]
+    _motion_rhs(s, k_mesh * f_delta + damping_force, p, dtdp, q, force_x, ds)
 
 
 @njit(cache=True, nogil=True)
@@ -313,12 +304,15 @@ def _needed_core(
     state, phase0, n_total_steps, h, p, row_drive, row_coast, dtdp, q, force_x, out_dte, k1, k2, k3, k4, tmp
 ):
     n_phase = row_drive.shape[0] - 1
+    fixed = (p, row_drive, row_coast, n_phase, dtdp, q, force_x)
     half = 0.5 * h
     sixth = h / 6.0
-    e_a = p[P_STE_AMPLITUDE]
-    e_ph = p[P_STE_PHASE]
+    e_a = p[L.P_STE_AMPLITUDE]
+    e_ph = p[L.P_STE_PHASE]
     rate_scale = e_a * TWO_PI / dtdp
-    b = p[P_HALF_BACKLASH]
+    b = p[L.P_HALF_BACKLASH]
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
     n_zone_changes = 0
     angle = TWO_PI * phase0 + e_ph
     sin0 = math.sin(angle)
@@ -331,152 +325,33 @@ def _needed_core(
         angle_end = TWO_PI * (phase + h) + e_ph
         sin1 = math.sin(angle_end)
         cos1 = math.cos(angle_end)
-        delta0 = (
-            (state[4] + state[1] - state[3]) * p[P_COS_BETA_B]
-            + (state[0] - state[2]) * p[P_SIN_BETA_B]
-            - e_a * sin0
-        )
-        _needed_rhs(
-            state,
-            phase,
-            e_a * sin0,
-            rate_scale * cos0,
-            p,
-            row_drive,
-            row_coast,
-            n_phase,
-            dtdp,
-            q,
-            force_x,
-            k1,
-        )
-        for i in range(N_STATE):
+        delta0 = _normal_projection(state, 0, cb, sb) - e_a * sin0
+        _needed_rhs(state, phase, e_a * sin0, rate_scale * cos0, fixed, k1)
+        for i in range(L.N_STATE):
             tmp[i] = state[i] + half * k1[i]
-        _needed_rhs(
-            tmp,
-            phase + half,
-            e_a * sin_mid,
-            rate_scale * cos_mid,
-            p,
-            row_drive,
-            row_coast,
-            n_phase,
-            dtdp,
-            q,
-            force_x,
-            k2,
-        )
-        for i in range(N_STATE):
+        _needed_rhs(tmp, phase + half, e_a * sin_mid, rate_scale * cos_mid, fixed, k2)
+        for i in range(L.N_STATE):
             tmp[i] = state[i] + half * k2[i]
-        _needed_rhs(
-            tmp,
-            phase + half,
-            e_a * sin_mid,
-            rate_scale * cos_mid,
-            p,
-            row_drive,
-            row_coast,
-            n_phase,
-            dtdp,
-            q,
-            force_x,
-            k3,
-        )
-        for i in range(N_STATE):
+        _needed_rhs(tmp, phase + half, e_a * sin_mid, rate_scale * cos_mid, fixed, k3)
+        for i in range(L.N_STATE):
             tmp[i] = state[i] + h * k3[i]
-        _needed_rhs(
-            tmp,
-            phase + h,
-            e_a * sin1,
-            rate_scale * cos1,
-            p,
-            row_drive,
-            row_coast,
-            n_phase,
-            dtdp,
-            q,
-            force_x,
-            k4,
-        )
-        for i in range(N_STATE):
+        _needed_rhs(tmp, phase + h, e_a * sin1, rate_scale * cos1, fixed, k4)
+        for i in range(L.N_STATE):
             state[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        delta1 = (
-            (state[4] + state[1] - state[3]) * p[P_COS_BETA_B]
-            + (state[0] - state[2]) * p[P_SIN_BETA_B]
-            - e_a * sin1
-        )
-        zone0 = 1 if delta0 > b else (-1 if delta0 < -b else 0)
-        zone1 = 1 if delta1 > b else (-1 if delta1 < -b else 0)
-        if zone0 != zone1:
+        delta1 = _normal_projection(state, 0, cb, sb) - e_a * sin1
+        if _zone(delta0, b) != _zone(delta1, b):
             n_zone_changes += 1
-        out_dte[k] = state[S_X]
+        out_dte[k] = state[L.S_X]
         sin0 = sin1
         cos0 = cos1
     return n_zone_changes
 
 
-def needed_work_stretch(
-    model: GearDynamics,
-    state: np.ndarray,
-    speed_rpm: float,
-    torque_nm: float,
-    n_periods: int,
-    steps_per_period: int,
-    phase0: float = 0.0,
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """RK4 of the full model at constant speed and torque doing only the needed work (see module docstring).
-
-    :return: (final state, DTE after every step (m), number of steps whose contact zone changed).
-    """
-    p = model.packed_parameters(torque_nm)
-    row_drive = blended_row(model, torque_nm)
-    # coast flank: k_coast(phase) = k_drive(-phase); the lookup negates the phase, so the same row serves
-    row_coast = row_drive
-    s = np.array(state, dtype=np.float64)
-    dtdp = 60.0 / (p[P_TEETH_P] * speed_rpm)
-    n_total = n_periods * steps_per_period
-    out = np.empty(n_total)
-    work = [np.empty(N_STATE) for _ in range(5)]
-    changes = _needed_core(
-        s,
-        phase0,
-        n_total,
-        1.0 / steps_per_period,
-        p,
-        row_drive,
-        row_coast,
-        dtdp,
-        _inverse_mass_factors(p, dtdp),
-        torque_nm / p[P_BASE_RADIUS_P],
-        out,
-        *work,
-    )
-    return s, out, int(changes)
-
-
 @njit(cache=True, nogil=True, inline="always")
 def _tabulated_rhs(s, e, e_rate, k_drive, k_coast, p, dtdp, q, force_x, ds):
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    b = p[P_HALF_BACKLASH]
-    delta = (s[4] + s[1] - s[3]) * cb + (s[0] - s[2]) * sb - e
-    delta_rate = (s[9] + s[6] - s[8]) * cb + (s[5] - s[7]) * sb - e_rate
-    f_delta = delta - min(max(delta, -b), b)
-    share = 1.0 if f_delta != 0.0 else p[P_GAP_DAMPING]
+    delta, f_delta, damping_force = _contact_terms(s, e, e_rate, p)
     k_mesh = k_coast if delta < 0.0 else k_drive
-    f_normal = k_mesh * f_delta + p[P_C_MESH] * delta_rate * share
-    f_axial = f_normal * sb
-    f_loa = f_normal * cb
-    ds[0] = s[5] * dtdp
-    ds[1] = s[6] * dtdp
-    ds[2] = s[7] * dtdp
-    ds[3] = s[8] * dtdp
-    ds[4] = s[9] * dtdp
-    ds[5] = (-f_axial - p[P_C_Y_P] * s[5] - p[P_K_Y_P] * s[0]) * q[0]
-    ds[6] = (-f_loa - p[P_C_Z_P] * s[6] - p[P_K_Z_P] * s[1]) * q[0]
-    ds[7] = (f_axial - p[P_C_Y_G] * s[7] - p[P_K_Y_G] * s[2]) * q[1]
-    ds[8] = (f_loa - p[P_C_Z_G] * s[8] - p[P_K_Z_G] * s[3]) * q[1]
-    ds[9] = (force_x - f_loa) * q[2]
+    _motion_rhs(s, k_mesh * f_delta + damping_force, p, dtdp, q, force_x, ds)
 
 
 @njit(cache=True, nogil=True)
@@ -502,41 +377,51 @@ def _tabulated_core(
     n_half = e_tab.shape[0]
     half = 0.5 * h
     sixth = h / 6.0
-    b = p[P_HALF_BACKLASH]
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
+    b = p[L.P_HALF_BACKLASH]
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
     n_zone_changes = 0
     m = 0
-    delta0 = (state[4] + state[1] - state[3]) * cb + (state[0] - state[2]) * sb - e_tab[0]
+    delta0 = _normal_projection(state, 0, cb, sb) - e_tab[0]
     for k in range(n_total_steps):
         m1 = m + 1
         m2 = m + 2
         if m2 >= n_half:
             m2 -= n_half
         _tabulated_rhs(state, e_tab[m], erate_tab[m], kd_tab[m], kc_tab[m], p, dtdp, q, force_x, k1)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             tmp[i] = state[i] + half * k1[i]
         _tabulated_rhs(tmp, e_tab[m1], erate_tab[m1], kd_tab[m1], kc_tab[m1], p, dtdp, q, force_x, k2)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             tmp[i] = state[i] + half * k2[i]
         _tabulated_rhs(tmp, e_tab[m1], erate_tab[m1], kd_tab[m1], kc_tab[m1], p, dtdp, q, force_x, k3)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             tmp[i] = state[i] + h * k3[i]
         _tabulated_rhs(tmp, e_tab[m2], erate_tab[m2], kd_tab[m2], kc_tab[m2], p, dtdp, q, force_x, k4)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             state[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        delta1 = (state[4] + state[1] - state[3]) * cb + (state[0] - state[2]) * sb - e_tab[m2]
-        zone0 = 1 if delta0 > b else (-1 if delta0 < -b else 0)
-        zone1 = 1 if delta1 > b else (-1 if delta1 < -b else 0)
-        if zone0 != zone1:
+        delta1 = _normal_projection(state, 0, cb, sb) - e_tab[m2]
+        if _zone(delta0, b) != _zone(delta1, b):
             n_zone_changes += 1
         delta0 = delta1
-        out_dte[k] = state[S_X]
+        out_dte[k] = state[L.S_X]
         m = m2
     return n_zone_changes
 
 
-def tabulated_stretch(
+def _stage_tables(p: np.ndarray, row: np.ndarray, phase0: float, steps_per_period: int, dtdp: float):
+    """STE (m), its rate (m per cycle) and drive/coast stiffness (N/m) on the half-step grid of one period."""
+    n_phase = row.shape[0] - 1
+    grid = phase0 + np.arange(2 * steps_per_period) * (0.5 / steps_per_period)
+    angle = TWO_PI * grid + p[L.P_STE_PHASE]
+    e_tab = p[L.P_STE_AMPLITUDE] * np.sin(angle)
+    erate_tab = p[L.P_STE_AMPLITUDE] * TWO_PI / dtdp * np.cos(angle)
+    kd_tab = np.array([_row_lookup(row, n_phase, g) for g in grid])
+    kc_tab = np.array([_row_lookup(row, n_phase, -g) for g in grid])
+    return e_tab, erate_tab, kd_tab, kc_tab
+
+
+def needed_work_stretch(
     model: GearDynamics,
     state: np.ndarray,
     speed_rpm: float,
@@ -544,43 +429,31 @@ def tabulated_stretch(
     n_periods: int,
     steps_per_period: int,
     phase0: float = 0.0,
+    tabulated: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """As :func:`needed_work_stretch`, with the STE and the TVMS tabulated once per stretch on the RK4 grid.
+    """RK4 of the full model at constant speed and torque doing only the needed work (see module docstring).
 
-    At a fixed step in mesh phase every stage falls on the half-step grid ``phase0 + m h / 2``, which is
-    periodic with ``2 n_steps`` entries per mesh period: the STE (sine and cosine) and the drive- and
-    coast-flank stiffness there are computed once per stretch (exact at constant torque; with a torque ramp
-    the two bracketing table rows would be tabulated and blended, two extra multiply-adds per stage).
+    :param tabulated: False: the STE's sine and cosine on the fly, the TVMS looked up in the row blended once
+        per stretch.  True: the STE and the TVMS tabulated once per stretch on the RK4 grid: at a fixed step
+        in mesh phase every stage falls on the half-step grid ``phase0 + m h / 2``, which is periodic with
+        ``2 n_steps`` entries per mesh period, so the STE (sine and cosine) and the drive- and coast-flank
+        stiffness there are computed once per stretch (exact at constant torque; with a torque ramp the two
+        bracketing table rows would be tabulated and blended, two extra multiply-adds per stage).
     :return: (final state, DTE after every step (m), number of steps whose contact zone changed).
     """
     p = model.packed_parameters(torque_nm)
     row = blended_row(model, torque_nm)
-    n_phase = row.shape[0] - 1
-    n_half = 2 * steps_per_period
-    grid = phase0 + np.arange(n_half) * (0.5 / steps_per_period)
-    angle = TWO_PI * grid + p[P_STE_PHASE]
-    dtdp = 60.0 / (p[P_TEETH_P] * speed_rpm)
-    e_tab = p[P_STE_AMPLITUDE] * np.sin(angle)
-    erate_tab = p[P_STE_AMPLITUDE] * TWO_PI / dtdp * np.cos(angle)
-    kd_tab = np.array([_row_lookup(row, n_phase, g) for g in grid])
-    kc_tab = np.array([_row_lookup(row, n_phase, -g) for g in grid])
     s = np.array(state, dtype=np.float64)
-    n_total = n_periods * steps_per_period
-    out = np.empty(n_total)
-    work = [np.empty(N_STATE) for _ in range(5)]
-    changes = _tabulated_core(
-        s,
-        n_total,
-        1.0 / steps_per_period,
-        p,
-        e_tab,
-        erate_tab,
-        kd_tab,
-        kc_tab,
-        dtdp,
-        _inverse_mass_factors(p, dtdp),
-        torque_nm / p[P_BASE_RADIUS_P],
-        out,
-        *work,
-    )
+    dtdp = 60.0 / (p[L.P_TEETH_P] * speed_rpm)
+    q = _inverse_mass_factors(p, dtdp)
+    force_x = torque_nm / p[L.P_BASE_RADIUS_P]
+    h = 1.0 / steps_per_period
+    out = np.empty(n_periods * steps_per_period)
+    work = [np.empty(L.N_STATE) for _ in range(5)]
+    if tabulated:
+        tables = _stage_tables(p, row, phase0, steps_per_period, dtdp)
+        changes = _tabulated_core(s, out.size, h, p, *tables, dtdp, q, force_x, out, *work)
+    else:
+        # coast flank: k_coast(phase) = k_drive(-phase); the lookup negates the phase, so the same row serves
+        changes = _needed_core(s, phase0, out.size, h, p, row, row, dtdp, q, force_x, out, *work)
     return s, out, int(changes)

@@ -34,42 +34,7 @@ from scipy.integrate import solve_ivp
 
 from ecvt_gym._validation import check_choice, check_finite_array, check_int_range, check_positive
 from ecvt_gym.dynamics import GearDynamics
-from ecvt_gym.dynamics._layout import (
-    N_STATE,
-    P_BASE_RADIUS_P,
-    P_C_MESH,
-    P_C_Y_G,
-    P_C_Y_P,
-    P_C_Z_G,
-    P_C_Z_P,
-    P_COS_BETA_B,
-    P_GAP_DAMPING,
-    P_HALF_BACKLASH,
-    P_K_Y_G,
-    P_K_Y_P,
-    P_K_Z_G,
-    P_K_Z_P,
-    P_MASS_E,
-    P_MASS_G,
-    P_MASS_P,
-    P_SIN_BETA_B,
-    P_STE_AMPLITUDE,
-    P_STE_PHASE,
-    P_TEETH_P,
-    S_V_X,
-    S_V_Y_G,
-    S_V_Y_P,
-    S_V_Z_G,
-    S_V_Z_P,
-    S_X,
-    S_Y_G,
-    S_Y_P,
-    S_Z_G,
-    S_Z_P,
-    ZONE_AUTO,
-    ZONE_BACK,
-    ZONE_DRIVE,
-)
+from ecvt_gym.dynamics import _layout as L
 from ecvt_gym.dynamics.kernels.stages import ramp_value
 from ecvt_gym.gear._mesh_stiffness_kernel import mesh_stiffness_interp
 
@@ -111,52 +76,52 @@ def rhs_phase(
     """
     speed_rpm = ramp_value(speed_bp_rpm, fraction)
     torque_nm = ramp_value(torque_bp_nm, fraction)
-    f_mesh = p[P_TEETH_P] * speed_rpm / 60.0
+    f_mesh = p[L.P_TEETH_P] * speed_rpm / 60.0
     dt_dphase = 1.0 / f_mesh
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    b = p[P_HALF_BACKLASH]
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    b = p[L.P_HALF_BACKLASH]
     e_rate = ste_rate * f_mesh
-    delta = (s[S_X] + s[S_Z_P] - s[S_Z_G]) * cb + (s[S_Y_P] - s[S_Y_G]) * sb - ste_m
-    delta_rate = (s[S_V_X] + s[S_V_Z_P] - s[S_V_Z_G]) * cb + (s[S_V_Y_P] - s[S_V_Y_G]) * sb - e_rate
-    if zone_lock == ZONE_AUTO:
+    delta = (s[L.S_X] + s[L.S_Z_P] - s[L.S_Z_G]) * cb + (s[L.S_Y_P] - s[L.S_Y_G]) * sb - ste_m
+    delta_rate = (s[L.S_V_X] + s[L.S_V_Z_P] - s[L.S_V_Z_G]) * cb + (s[L.S_V_Y_P] - s[L.S_V_Y_G]) * sb - e_rate
+    if zone_lock == L.ZONE_AUTO:
         # backlash dead zone, branch-free: f(d) = d - clip(d, -b, b)
         f_delta = delta - min(max(delta, -b), b)
-        damping_share = 1.0 if f_delta != 0.0 else p[P_GAP_DAMPING]
+        damping_share = 1.0 if f_delta != 0.0 else p[L.P_GAP_DAMPING]
         coast = delta < 0.0
-    elif zone_lock == ZONE_DRIVE:
+    elif zone_lock == L.ZONE_DRIVE:
         f_delta = delta - b
         damping_share = 1.0
         coast = False
-    elif zone_lock == ZONE_BACK:
+    elif zone_lock == L.ZONE_BACK:
         f_delta = delta + b
         damping_share = 1.0
         coast = True
     else:
         f_delta = 0.0
-        damping_share = p[P_GAP_DAMPING]
+        damping_share = p[L.P_GAP_DAMPING]
         coast = False
     k_mesh = mesh_stiffness_interp(table, ln_torque_grid, phase, abs(torque_nm), coast)
-    f_normal = k_mesh * f_delta + p[P_C_MESH] * delta_rate * damping_share
+    f_normal = k_mesh * f_delta + p[L.P_C_MESH] * delta_rate * damping_share
     f_axial = f_normal * sb
     f_loa = f_normal * cb
-    m_p = p[P_MASS_P]
-    m_g = p[P_MASS_G]
-    a_y_p = (-f_axial - p[P_C_Y_P] * s[S_V_Y_P] - p[P_K_Y_P] * s[S_Y_P]) / m_p
-    a_z_p = (-f_loa - p[P_C_Z_P] * s[S_V_Z_P] - p[P_K_Z_P] * s[S_Z_P]) / m_p
-    a_y_g = (f_axial - p[P_C_Y_G] * s[S_V_Y_G] - p[P_K_Y_G] * s[S_Y_G]) / m_g
-    a_z_g = (f_loa - p[P_C_Z_G] * s[S_V_Z_G] - p[P_K_Z_G] * s[S_Z_G]) / m_g
-    a_x = (torque_nm / p[P_BASE_RADIUS_P] - f_loa) / p[P_MASS_E]
-    ds[S_Y_P] = s[S_V_Y_P] * dt_dphase
-    ds[S_Z_P] = s[S_V_Z_P] * dt_dphase
-    ds[S_Y_G] = s[S_V_Y_G] * dt_dphase
-    ds[S_Z_G] = s[S_V_Z_G] * dt_dphase
-    ds[S_X] = s[S_V_X] * dt_dphase
-    ds[S_V_Y_P] = a_y_p * dt_dphase
-    ds[S_V_Z_P] = a_z_p * dt_dphase
-    ds[S_V_Y_G] = a_y_g * dt_dphase
-    ds[S_V_Z_G] = a_z_g * dt_dphase
-    ds[S_V_X] = a_x * dt_dphase
+    m_p = p[L.P_MASS_P]
+    m_g = p[L.P_MASS_G]
+    a_y_p = (-f_axial - p[L.P_C_Y_P] * s[L.S_V_Y_P] - p[L.P_K_Y_P] * s[L.S_Y_P]) / m_p
+    a_z_p = (-f_loa - p[L.P_C_Z_P] * s[L.S_V_Z_P] - p[L.P_K_Z_P] * s[L.S_Z_P]) / m_p
+    a_y_g = (f_axial - p[L.P_C_Y_G] * s[L.S_V_Y_G] - p[L.P_K_Y_G] * s[L.S_Y_G]) / m_g
+    a_z_g = (f_loa - p[L.P_C_Z_G] * s[L.S_V_Z_G] - p[L.P_K_Z_G] * s[L.S_Z_G]) / m_g
+    a_x = (torque_nm / p[L.P_BASE_RADIUS_P] - f_loa) / p[L.P_MASS_E]
+    ds[L.S_Y_P] = s[L.S_V_Y_P] * dt_dphase
+    ds[L.S_Z_P] = s[L.S_V_Z_P] * dt_dphase
+    ds[L.S_Y_G] = s[L.S_V_Y_G] * dt_dphase
+    ds[L.S_Z_G] = s[L.S_V_Z_G] * dt_dphase
+    ds[L.S_X] = s[L.S_V_X] * dt_dphase
+    ds[L.S_V_Y_P] = a_y_p * dt_dphase
+    ds[L.S_V_Z_P] = a_z_p * dt_dphase
+    ds[L.S_V_Y_G] = a_y_g * dt_dphase
+    ds[L.S_V_Z_G] = a_z_g * dt_dphase
+    ds[L.S_V_X] = a_x * dt_dphase
     return dt_dphase
 
 
@@ -228,26 +193,26 @@ class PythonGearModel:
         self.ln_torque_grid = [float(v) for v in model.ln_torque_grid]
         self.n_torque = len(self.table)
         self.n_phase = len(self.table[0])
-        self.m_p = float(p[P_MASS_P])
-        self.m_g = float(p[P_MASS_G])
-        self.m_e = float(p[P_MASS_E])
-        self.k_y_p = float(p[P_K_Y_P])
-        self.k_z_p = float(p[P_K_Z_P])
-        self.k_y_g = float(p[P_K_Y_G])
-        self.k_z_g = float(p[P_K_Z_G])
-        self.c_y_p = float(p[P_C_Y_P])
-        self.c_z_p = float(p[P_C_Z_P])
-        self.c_y_g = float(p[P_C_Y_G])
-        self.c_z_g = float(p[P_C_Z_G])
-        self.c_mesh = float(p[P_C_MESH])
-        self.gap_damping = float(p[P_GAP_DAMPING])
-        self.sb = float(p[P_SIN_BETA_B])
-        self.cb = float(p[P_COS_BETA_B])
-        self.r_bp = float(p[P_BASE_RADIUS_P])
-        self.b = float(p[P_HALF_BACKLASH])
-        self.e_a = float(p[P_STE_AMPLITUDE])
-        self.e_phase = float(p[P_STE_PHASE])
-        self.teeth = float(p[P_TEETH_P])
+        self.m_p = float(p[L.P_MASS_P])
+        self.m_g = float(p[L.P_MASS_G])
+        self.m_e = float(p[L.P_MASS_E])
+        self.k_y_p = float(p[L.P_K_Y_P])
+        self.k_z_p = float(p[L.P_K_Z_P])
+        self.k_y_g = float(p[L.P_K_Y_G])
+        self.k_z_g = float(p[L.P_K_Z_G])
+        self.c_y_p = float(p[L.P_C_Y_P])
+        self.c_z_p = float(p[L.P_C_Z_P])
+        self.c_y_g = float(p[L.P_C_Y_G])
+        self.c_z_g = float(p[L.P_C_Z_G])
+        self.c_mesh = float(p[L.P_C_MESH])
+        self.gap_damping = float(p[L.P_GAP_DAMPING])
+        self.sb = float(p[L.P_SIN_BETA_B])
+        self.cb = float(p[L.P_COS_BETA_B])
+        self.r_bp = float(p[L.P_BASE_RADIUS_P])
+        self.b = float(p[L.P_HALF_BACKLASH])
+        self.e_a = float(p[L.P_STE_AMPLITUDE])
+        self.e_phase = float(p[L.P_STE_PHASE])
+        self.teeth = float(p[L.P_TEETH_P])
 
     # --- pieces of the right-hand side ----------------------------------------------------------------------
     @staticmethod
@@ -316,13 +281,13 @@ class PythonGearModel:
         y_p, z_p, y_g, z_g, x, v_y_p, v_z_p, v_y_g, v_z_g, v_x = s
         delta = (x + z_p - z_g) * cb + (y_p - y_g) * sb - e
         delta_rate = (v_x + v_z_p - v_z_g) * cb + (v_y_p - v_y_g) * sb - e_rate
-        if zone_lock == ZONE_AUTO:
+        if zone_lock == L.ZONE_AUTO:
             f_delta = delta - min(max(delta, -b), b)
             share = 1.0 if f_delta != 0.0 else self.gap_damping
             coast = delta < 0.0
-        elif zone_lock == ZONE_DRIVE:
+        elif zone_lock == L.ZONE_DRIVE:
             f_delta, share, coast = delta - b, 1.0, False
-        elif zone_lock == ZONE_BACK:
+        elif zone_lock == L.ZONE_BACK:
             f_delta, share, coast = delta + b, 1.0, True
         else:
             f_delta, share, coast = 0.0, self.gap_damping, False
@@ -347,19 +312,19 @@ class PythonGearModel:
         self, s: list[float], phase: float, h: float, fraction0: float, dfraction: float, zone_lock: int
     ) -> tuple[float, list[float]]:
         """One classical RK4 step of ``h`` cycles in place on ``s``; returns (dt, derivative at the start)."""
-        k1 = [0.0] * N_STATE
-        k2 = [0.0] * N_STATE
-        k3 = [0.0] * N_STATE
-        k4 = [0.0] * N_STATE
+        k1 = [0.0] * L.N_STATE
+        k2 = [0.0] * L.N_STATE
+        k3 = [0.0] * L.N_STATE
+        k4 = [0.0] * L.N_STATE
         half = 0.5 * h
         g1 = self.rhs(s, phase, fraction0, zone_lock, k1)
         fmid = fraction0 + 0.5 * dfraction
-        g2 = self.rhs([s[i] + half * k1[i] for i in range(N_STATE)], phase + half, fmid, zone_lock, k2)
-        self.rhs([s[i] + half * k2[i] for i in range(N_STATE)], phase + half, fmid, zone_lock, k3)
-        tmp = [s[i] + h * k3[i] for i in range(N_STATE)]
+        g2 = self.rhs([s[i] + half * k1[i] for i in range(L.N_STATE)], phase + half, fmid, zone_lock, k2)
+        self.rhs([s[i] + half * k2[i] for i in range(L.N_STATE)], phase + half, fmid, zone_lock, k3)
+        tmp = [s[i] + h * k3[i] for i in range(L.N_STATE)]
         g4 = self.rhs(tmp, phase + h, fraction0 + dfraction, zone_lock, k4)
         sixth = h / 6.0
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             s[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         return sixth * (g1 + 4.0 * g2 + g4), k1
 
@@ -377,7 +342,7 @@ class PythonGearModel:
         delta0 = self.deflection_m(s, phase)
         zone0 = self.zone(delta0)
         start = list(s)
-        dt, k1 = self.rk4_step(s, phase, h, fraction0, dfraction, ZONE_AUTO)
+        dt, k1 = self.rk4_step(s, phase, h, fraction0, dfraction, L.ZONE_AUTO)
         phase1 = phase + h
         delta1 = self.deflection_m(s, phase1)
         zone1 = self.zone(delta1)
@@ -455,8 +420,8 @@ class PythonGearModel:
         :param sample_every: keep the DTE after every k-th step.
         """
         s0 = check_finite_array("state", state, ndim=1)
-        if s0.shape != (N_STATE,):
-            raise ValueError(f"state must have shape ({N_STATE},), got {s0.shape}")
+        if s0.shape != (L.N_STATE,):
+            raise ValueError(f"state must have shape ({L.N_STATE},), got {s0.shape}")
         n_periods = check_int_range("n_periods", n_periods, 1)
         n_steps = check_int_range("steps_per_period", steps_per_period, 4)
         sample_every = check_int_range("sample_every", sample_every, 1)
@@ -466,7 +431,7 @@ class PythonGearModel:
         time_s = 0.0
         dte: list[float] = []
         sample_phase: list[float] = []
-        poincare = np.empty((n_periods, N_STATE))
+        poincare = np.empty((n_periods, L.N_STATE))
         k = 0
         splits = 0
         for period in range(n_periods):
@@ -476,7 +441,7 @@ class PythonGearModel:
                 time_s += dt
                 k += 1
                 if k % sample_every == 0:
-                    dte.append(s[S_X])
+                    dte.append(s[L.S_X])
                     sample_phase.append(phase0 + k * h)
             poincare[period] = s
         return PythonStretch(
@@ -526,19 +491,21 @@ class ScipyGearRHS:
     def __call__(self, phase: float, y: np.ndarray) -> np.ndarray:
         self.n_calls += 1
         fraction = (phase - self.phase0) * self.inv_span
-        out = np.empty(N_STATE + 1)
+        out = np.empty(L.N_STATE + 1)
         if self._py is None:
-            ds = np.empty(N_STATE)
-            angle = TWO_PI * phase + self.p[P_STE_PHASE]
-            ste_m = self.p[P_STE_AMPLITUDE] * math.sin(angle)
-            ste_rate = self.p[P_STE_AMPLITUDE] * TWO_PI * math.cos(angle)  # de/dphase, m per cycle
+            ds = np.empty(L.N_STATE)
+            angle = TWO_PI * phase + self.p[L.P_STE_PHASE]
+            ste_m = self.p[L.P_STE_AMPLITUDE] * math.sin(angle)
+            ste_rate = self.p[L.P_STE_AMPLITUDE] * TWO_PI * math.cos(angle)  # de/dphase, m per cycle
             inputs = (self.p, self.table, self.grid, self.speeds, self.torques)
-            out[N_STATE] = rhs_phase(y[:N_STATE], phase, fraction, *inputs, ZONE_AUTO, ste_m, ste_rate, ds)
-            out[:N_STATE] = ds
+            out[L.N_STATE] = rhs_phase(
+                y[: L.N_STATE], phase, fraction, *inputs, L.ZONE_AUTO, ste_m, ste_rate, ds
+            )
+            out[: L.N_STATE] = ds
         else:
-            ds_list = [0.0] * N_STATE
-            out[N_STATE] = self._py.rhs(y[:N_STATE].tolist(), phase, fraction, ZONE_AUTO, ds_list)
-            out[:N_STATE] = ds_list
+            ds_list = [0.0] * L.N_STATE
+            out[L.N_STATE] = self._py.rhs(y[: L.N_STATE].tolist(), phase, fraction, L.ZONE_AUTO, ds_list)
+            out[: L.N_STATE] = ds_list
         return out
 
 
@@ -584,8 +551,8 @@ def solve_ivp_stretch(
     :param phase0: mesh phase at the start (cycles).
     """
     s0 = check_finite_array("state", state, ndim=1)
-    if s0.shape != (N_STATE,):
-        raise ValueError(f"state must have shape ({N_STATE},), got {s0.shape}")
+    if s0.shape != (L.N_STATE,):
+        raise ValueError(f"state must have shape ({L.N_STATE},), got {s0.shape}")
     method = check_choice("method", method, ("RK45", "DOP853", "RK23"))
     rtol = check_positive("rtol", rtol)
     fun = ScipyGearRHS(model, speed_rpm, torque_nm, n_periods, phase0=phase0, rhs=rhs)
@@ -601,11 +568,11 @@ def solve_ivp_stretch(
         atol=atol,
         max_step=0.25,
     )
-    final = res.y[:, -1] if res.y.shape[1] else np.full(N_STATE + 1, np.nan)
+    final = res.y[:, -1] if res.y.shape[1] else np.full(L.N_STATE + 1, np.nan)
     return SolveIvpStretch(
-        dte_m=res.y[S_X].copy(),
-        final_state=final[:N_STATE].copy(),
-        final_time_s=float(final[N_STATE]),
+        dte_m=res.y[L.S_X].copy(),
+        final_state=final[: L.N_STATE].copy(),
+        final_time_s=float(final[L.N_STATE]),
         n_rhs_calls=int(res.nfev),
         n_steps_accepted=int(res.t.size),
         success=bool(res.success),
@@ -642,4 +609,4 @@ def kernel_dte_samples(
     )
     n = res.trajectory.shape[0]
     phases = phase0 + (np.arange(1, n + 1) * sample_every) / steps_per_period
-    return phases, res.trajectory[:, S_X].copy()
+    return phases, res.trajectory[:, L.S_X].copy()

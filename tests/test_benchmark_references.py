@@ -22,7 +22,6 @@ from benchmarks.latency_floor import (  # noqa: E402
     blended_row,
     linear_floor_stretch,
     needed_work_stretch,
-    tabulated_stretch,
 )
 from benchmarks.reference_models import (  # noqa: E402
     PythonGearModel,
@@ -32,37 +31,7 @@ from benchmarks.reference_models import (  # noqa: E402
     solve_ivp_stretch,
 )
 from ecvt_gym.dynamics import GearDynamics  # noqa: E402
-from ecvt_gym.dynamics._layout import (  # noqa: E402
-    N_STAGE_VALUES,
-    N_STATE,
-    P_BASE_RADIUS_P,
-    P_C_MESH,
-    P_C_Y_G,
-    P_C_Y_P,
-    P_C_Z_G,
-    P_C_Z_P,
-    P_HALF_BACKLASH,
-    P_MASS_E,
-    P_MASS_G,
-    P_MASS_P,
-    P_TEETH_P,
-    S_X,
-    STAGE_DT_DPHASE,
-    STAGE_FORCE_X,
-    STAGE_HALF_BACKLASH,
-    STAGE_HALF_BACKLASH_RATE,
-    STAGE_K_COAST,
-    STAGE_K_DRIVE,
-    STAGE_Q_E,
-    STAGE_Q_G,
-    STAGE_Q_P,
-    STAGE_STE,
-    STAGE_STE_RATE,
-    ZONE_APART,
-    ZONE_AUTO,
-    ZONE_BACK,
-    ZONE_DRIVE,
-)
+from ecvt_gym.dynamics import _layout as L  # noqa: E402
 from ecvt_gym.dynamics.kernels.force_law import rhs_stage  # noqa: E402
 from ecvt_gym.gear._mesh_stiffness_kernel import mesh_stiffness_interp  # noqa: E402
 
@@ -96,17 +65,17 @@ def test_python_and_compiled_rhs_agree(model: GearDynamics, speed_torque: tuple[
     x_static = model.static_state(torque)
     rng = np.random.default_rng(2)
     for _ in range(50):
-        y = np.append(x_static * (1.0 + 0.5 * rng.standard_normal(N_STATE)), 0.0)
-        y[5:N_STATE] = rng.standard_normal(5) * 0.05  # velocities (m/s)
-        y[S_X] += rng.uniform(-2.0, 2.0) * model.params.half_backlash_m  # every contact zone
+        y = np.append(x_static * (1.0 + 0.5 * rng.standard_normal(L.N_STATE)), 0.0)
+        y[5 : L.N_STATE] = rng.standard_normal(5) * 0.05  # velocities (m/s)
+        y[L.S_X] += rng.uniform(-2.0, 2.0) * model.params.half_backlash_m  # every contact zone
         phase = rng.uniform(0.0, 10.0)
         a = numba_rhs(phase, y)
         b = python_rhs(phase, y)
-        scale = np.maximum(np.abs(a), 1e-12 * np.max(np.abs(a[5:N_STATE])))
+        scale = np.maximum(np.abs(a), 1e-12 * np.max(np.abs(a[5 : L.N_STATE])))
         assert np.all(np.abs(a - b) <= 1e-11 * scale + 1e-300)
 
 
-@pytest.mark.parametrize("zone_lock", [ZONE_AUTO, ZONE_DRIVE, ZONE_APART, ZONE_BACK])
+@pytest.mark.parametrize("zone_lock", [L.ZONE_AUTO, L.ZONE_DRIVE, L.ZONE_APART, L.ZONE_BACK])
 def test_specification_rhs_equals_the_kernels_force_law(model: GearDynamics, zone_lock: int) -> None:
     """The benchmarks' right-hand side (every input evaluated at the phase) and the kernels' one force law
     (inputs given as a stage block) give the same derivatives, in every contact zone and zone lock."""
@@ -117,47 +86,47 @@ def test_specification_rhs_equals_the_kernels_force_law(model: GearDynamics, zon
     rng = np.random.default_rng(3)
     x_static = model.static_state(80.0)
     for _ in range(60):
-        s = x_static * (1.0 + 0.5 * rng.standard_normal(N_STATE))
-        s[5:N_STATE] = rng.standard_normal(5) * 0.05  # velocities (m/s)
-        s[S_X] += rng.uniform(-2.0, 2.0) * model.params.half_backlash_m  # every contact zone
+        s = x_static * (1.0 + 0.5 * rng.standard_normal(L.N_STATE))
+        s[5 : L.N_STATE] = rng.standard_normal(5) * 0.05  # velocities (m/s)
+        s[L.S_X] += rng.uniform(-2.0, 2.0) * model.params.half_backlash_m  # every contact zone
         phase = rng.uniform(0.0, 10.0)
         fraction = rng.uniform(0.0, 1.0)
         ste_m = rng.uniform(-1.0, 1.0) * 2e-6
         ste_rate = rng.uniform(-1.0, 1.0) * 1e-5  # de/dphase (m per cycle)
-        spec = np.empty(N_STATE)
+        spec = np.empty(L.N_STATE)
         dt_dphase_spec = rhs_phase(
             s, phase, fraction, p, table, grid, speeds, torques, zone_lock, ste_m, ste_rate, spec
         )
         # the stage block of the same point, formed here from the ramps and the table
         speed = speeds[0] + fraction * (speeds[1] - speeds[0])
         torque = torques[0] + fraction * (torques[1] - torques[0])
-        f_mesh = p[P_TEETH_P] * speed / 60.0
+        f_mesh = p[L.P_TEETH_P] * speed / 60.0
         dt_dphase = 1.0 / f_mesh
         k_drive = mesh_stiffness_interp(table, grid, phase, abs(torque), False)
         k_coast = mesh_stiffness_interp(table, grid, phase, abs(torque), True)
-        q_p, q_g, q_e = (dt_dphase / p[i] for i in (P_MASS_P, P_MASS_G, P_MASS_E))
-        force_x = torque / p[P_BASE_RADIUS_P]
-        stage = np.full(2 * N_STAGE_VALUES, np.nan)  # the block at offset N_STAGE_VALUES, NaN around it
+        q_p, q_g, q_e = (dt_dphase / p[i] for i in (L.P_MASS_P, L.P_MASS_G, L.P_MASS_E))
+        force_x = torque / p[L.P_BASE_RADIUS_P]
+        stage = np.full(2 * L.N_STAGE_VALUES, np.nan)  # the block at offset N_STAGE_VALUES, NaN around it
         block = {
-            STAGE_STE: ste_m,
-            STAGE_STE_RATE: ste_rate * f_mesh,
-            STAGE_K_DRIVE: k_drive,
-            STAGE_K_COAST: k_coast,
-            STAGE_DT_DPHASE: dt_dphase,
-            STAGE_Q_P: q_p,
-            STAGE_Q_G: q_g,
-            STAGE_Q_E: q_e,
-            STAGE_FORCE_X: force_x,
-            STAGE_HALF_BACKLASH: p[P_HALF_BACKLASH],
-            STAGE_HALF_BACKLASH_RATE: 0.0,
+            L.STAGE_STE: ste_m,
+            L.STAGE_STE_RATE: ste_rate * f_mesh,
+            L.STAGE_K_DRIVE: k_drive,
+            L.STAGE_K_COAST: k_coast,
+            L.STAGE_DT_DPHASE: dt_dphase,
+            L.STAGE_Q_P: q_p,
+            L.STAGE_Q_G: q_g,
+            L.STAGE_Q_E: q_e,
+            L.STAGE_FORCE_X: force_x,
+            L.STAGE_HALF_BACKLASH: p[L.P_HALF_BACKLASH],
+            L.STAGE_HALF_BACKLASH_RATE: 0.0,
         }
         for index, value in block.items():
-            stage[N_STAGE_VALUES + index] = value
-        kernel = np.empty(N_STATE)
-        rhs_stage(s, stage, N_STAGE_VALUES, p, zone_lock, kernel)
+            stage[L.N_STAGE_VALUES + index] = value
+        kernel = np.empty(L.N_STATE)
+        rhs_stage(s, stage, L.N_STAGE_VALUES, p, zone_lock, kernel)
         assert dt_dphase_spec == pytest.approx(dt_dphase, rel=1e-13)
-        scale = np.max(np.abs(spec[5:N_STATE]))
-        assert np.max(np.abs(kernel[5:N_STATE] - spec[5:N_STATE])) <= 1e-12 * scale
+        scale = np.max(np.abs(spec[5 : L.N_STATE]))
+        assert np.max(np.abs(kernel[5 : L.N_STATE] - spec[5 : L.N_STATE])) <= 1e-12 * scale
         assert np.allclose(kernel[:5], spec[:5], rtol=1e-13, atol=0.0)
 
 
@@ -202,9 +171,11 @@ def test_linear_floor_matches_matrix_exponential(model: GearDynamics) -> None:
     g = model.mesh_direction()
     m = np.diag(model.mass_matrix())
     k = model.stiffness_matrix(k_mesh)
-    c = np.diag([p[P_C_Y_P], p[P_C_Z_P], p[P_C_Y_G], p[P_C_Z_G], 0.0]) + p[P_C_MESH] * np.outer(g, g)
-    f = k_mesh * p[P_HALF_BACKLASH] * g
-    f[4] += torque / p[P_BASE_RADIUS_P]
+    c = np.diag([p[L.P_C_Y_P], p[L.P_C_Z_P], p[L.P_C_Y_G], p[L.P_C_Z_G], 0.0]) + p[L.P_C_MESH] * np.outer(
+        g, g
+    )
+    f = k_mesh * p[L.P_HALF_BACKLASH] * g
+    f[4] += torque / p[L.P_BASE_RADIUS_P]
     a = np.zeros((2 * 5, 2 * 5))
     a[:5, 5:] = np.eye(5)
     a[5:, :5] = -k / m[:, None]
@@ -213,7 +184,7 @@ def test_linear_floor_matches_matrix_exponential(model: GearDynamics) -> None:
     z_ss = -solve(a, forcing)
     z0 = model.static_state(torque) * 1.5  # away from equilibrium: a free vibration to follow
     n_periods = 3
-    t_end = n_periods * 60.0 / (p[P_TEETH_P] * speed)
+    t_end = n_periods * 60.0 / (p[L.P_TEETH_P] * speed)
     exact = z_ss + expm(a * t_end) @ (z0 - z_ss)
     n_steps = model.steps_for_speed(speed)
     errors = []
@@ -226,14 +197,16 @@ def test_linear_floor_matches_matrix_exponential(model: GearDynamics) -> None:
     assert 12.0 <= errors[0] / errors[1] <= 20.0
 
 
-@pytest.mark.parametrize("kernel", [needed_work_stretch, tabulated_stretch])
-def test_floor_kernels_follow_production_in_contact(model: GearDynamics, kernel) -> None:
+@pytest.mark.parametrize("tabulated", [False, True])
+def test_floor_kernels_follow_production_in_contact(model: GearDynamics, tabulated: bool) -> None:
     speed, torque = CONTACT
     x0 = model.static_state(torque)
     n_steps = model.steps_for_speed(speed)
     n_periods = 5
     _, dte_kernel = kernel_dte_samples(model, x0, speed, torque, n_periods, n_steps)
-    _, dte, zone_changes = kernel(model, x0, speed, torque, n_periods, n_steps)
+    _, dte, zone_changes = needed_work_stretch(
+        model, x0, speed, torque, n_periods, n_steps, tabulated=tabulated
+    )
     assert zone_changes == 0
     assert np.max(np.abs(dte - dte_kernel)) <= 1e-9 * np.ptp(dte_kernel)
 
