@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import pytest  # noqa: E402
+from _runs import integrate_from_static  # tests/ is on sys.path
 
 from ecvt_gym.cli.main import main  # noqa: E402
 
@@ -53,13 +54,8 @@ def test_simulate_writes_panel_and_json(tmp_path, capsys) -> None:
     from ecvt_gym.dynamics import GearDynamics
 
     model = GearDynamics()
-    res = model.integrate(
-        model.static_state(100.0),
-        speed_rpm=6000.0,
-        torque_nm=100.0,
-        n_periods=64,
-        n_transient=200,
-        steps_per_period=data["steps_per_period"],
+    res = integrate_from_static(
+        model, 6000.0, 100.0, n_periods=64, n_transient=200, steps_per_period=data["steps_per_period"]
     )
     reading = classify_stretch(res, model.mesh_frequency_hz(6000.0), max_period=32, seed=0)
     assert (data["label"], data["code"], data["period"]) == (reading.label, reading.code, reading.period)

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from ecvt_gym.cli import _common
-from ecvt_gym.cli._common import CommandInterrupted, OutputFolder, staged_output
+from ecvt_gym.cli import _common, _output
+from ecvt_gym.cli._output import CommandInterrupted, OutputFolder, staged_output
 from ecvt_gym.cli.main import SUBCOMMANDS, build_parser, main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -217,7 +217,7 @@ def test_a_file_system_failure_during_the_run_is_one_line_exit_1(tmp_path, capsy
     def disk_full(src, dst):
         raise OSError(28, "No space left on device", str(dst))
 
-    monkeypatch.setattr(_common.os, "replace", disk_full)
+    monkeypatch.setattr(_output.os, "replace", disk_full)
     argv = ["tvms", "--no-ramp", "--points-per-period", "16", "--no-plot", "--formats", "csv"]
     assert main([*argv, "--out", str(tmp_path / "tv")]) == 1
     line = _only_line(capsys.readouterr().err)

@@ -12,6 +12,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import scipy.linalg
+from _runs import integrate_from_static  # tests/ is on sys.path
 from scipy.integrate import solve_ivp
 
 from ecvt_gym.dynamics import N_STATE, DynamicParameters, GearDynamics, IntegrationError
@@ -266,14 +267,7 @@ def test_lyapunov_of_the_linear_model_is_the_slowest_decay_rate() -> None:
     minv = np.linalg.inv(m)
     a = np.block([[np.zeros((5, 5)), np.eye(5)], [-minv @ k, -minv @ c]])
     expected = np.max(np.linalg.eigvals(a).real)
-    res = model.integrate(
-        model.static_state(100.0),
-        speed_rpm=6000.0,
-        torque_nm=100.0,
-        n_periods=400,
-        n_transient=10,
-        lyapunov=True,
-    )
+    res = integrate_from_static(model, 6000.0, 100.0, n_periods=400, n_transient=10, lyapunov=True)
     assert expected < 0
     assert res.lyapunov_per_s == pytest.approx(expected, rel=0.03)
 
@@ -282,23 +276,15 @@ def test_backlash_impacts_reach_the_back_flank_and_lose_contact() -> None:
     # light load, large STE: the teeth separate once per mesh cycle and strike the back flank
     params = DynamicParameters(ste_amplitude_m=30e-6, half_backlash_m=20e-6)
     model = GearDynamics(gear=GEAR, params=params, stiffness=smooth_table())
-    res = model.integrate(
-        model.static_state(5.0), speed_rpm=9000.0, torque_nm=5.0, n_periods=100, n_transient=200
-    )
+    res = integrate_from_static(model, 9000.0, 5.0, n_periods=100, n_transient=200)
     assert res.contact_loss_share > 0.0
     assert res.back_contact_share > 0.0
     assert res.dte_min_m < res.dte_mean_m < res.dte_max_m
 
 
 def test_poincare_trajectory_and_final_state_are_consistent(tvms_model: GearDynamics) -> None:
-    res = tvms_model.integrate(
-        tvms_model.static_state(60.0),
-        speed_rpm=8000.0,
-        torque_nm=60.0,
-        n_periods=5,
-        n_transient=3,
-        trajectory_every=4,
-        steps_per_period=64,
+    res = integrate_from_static(
+        tvms_model, 8000.0, 60.0, n_periods=5, n_transient=3, trajectory_every=4, steps_per_period=64
     )
     assert res.poincare_states.shape == (5, N_STATE)
     assert res.trajectory.shape == (5 * 64 // 4, N_STATE)
@@ -345,14 +331,7 @@ def test_deterministic_and_input_not_modified(tvms_model: GearDynamics) -> None:
 
 def test_divergence_raises_integration_error(tvms_model: GearDynamics) -> None:
     with pytest.raises(IntegrationError, match="steps_per_period") as info:
-        tvms_model.integrate(
-            tvms_model.static_state(100.0),
-            speed_rpm=3000.0,
-            torque_nm=100.0,
-            n_periods=50,
-            n_transient=0,
-            steps_per_period=6,
-        )
+        integrate_from_static(tvms_model, 3000.0, 100.0, n_periods=50, n_transient=0, steps_per_period=6)
     assert isinstance(info.value, RuntimeError)
     assert info.value.phase_cycles > 0 and info.value.time_s > 0
 
@@ -422,9 +401,7 @@ def test_default_model_uses_the_gear_package_tvms() -> None:
     model = GearDynamics()
     assert isinstance(model.stiffness, tvms.MeshStiffness)
     assert model.pinion_teeth == 25
-    res = model.integrate(
-        model.static_state(190.0), speed_rpm=6000.0, torque_nm=190.0, n_periods=20, n_transient=20
-    )
+    res = integrate_from_static(model, 6000.0, 190.0, n_periods=20, n_transient=20)
     assert res.dte_mean_m > DynamicParameters().half_backlash_m / math.cos(BETA_B)
 
 

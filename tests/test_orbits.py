@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _runs import integrate_from_static  # tests/ is on sys.path
 from scipy.integrate import solve_ivp
 
 from ecvt_gym.analysis.orbits import ShootingError, find_periodic_orbit, map_jacobian_fd
@@ -34,9 +35,7 @@ def _scaled(jac: np.ndarray, scale: np.ndarray) -> np.ndarray:
 
 
 def _on_attractor(model, speed, torque, n_transient=60):
-    r = model.integrate(
-        model.static_state(torque), speed_rpm=speed, torque_nm=torque, n_periods=1, n_transient=n_transient
-    )
+    r = integrate_from_static(model, speed, torque, n_periods=1, n_transient=n_transient)
     return r.final_state, r.final_phase
 
 

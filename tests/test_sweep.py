@@ -11,6 +11,7 @@ from types import SimpleNamespace
 import numba
 import numpy as np
 import pytest
+from _runs import integrate_from_static  # tests/ is on sys.path
 
 from ecvt_gym.analysis.sweep import BifurcationResult, bifurcation_sweep
 from ecvt_gym.dynamics import DynamicParameters, GearDynamics, IntegrationError
@@ -46,9 +47,7 @@ def test_points_without_continuation_equal_single_stretches(model: GearDynamics)
     res = bifurcation_sweep(speeds, torque_nm=40.0, continuation=False, model=model, **SHORT)
     assert list(res.speeds_rpm) == speeds
     for i, sp in enumerate(speeds):
-        ref = model.integrate(
-            model.static_state(40.0), speed_rpm=sp, torque_nm=40.0, n_periods=24, n_transient=20
-        )
+        ref = integrate_from_static(model, sp, 40.0, n_periods=24, n_transient=20)
         np.testing.assert_allclose(res.poincare_dte_m[i], ref.poincare_dte_m, rtol=1e-12, atol=0)
         assert res.dte_rms_m[i] == pytest.approx(ref.dte_rms_m, rel=1e-9)
         assert res.contact_loss_share[i] == ref.contact_loss_share
@@ -129,7 +128,7 @@ def test_backlash_sweep_shifts_the_mean_dte_by_the_backlash_over_cos_beta_b(mode
     np.testing.assert_allclose(shift, np.diff(values) / math.cos(BETA_B), rtol=1e-6)
     # and each point is the model with that backlash
     m = GearDynamics(gear=GEAR, params=model.params.replace(half_backlash_m=20e-6), stiffness=model.stiffness)
-    ref = m.integrate(m.static_state(150.0), speed_rpm=6000.0, torque_nm=150.0, n_periods=24, n_transient=20)
+    ref = integrate_from_static(m, 6000.0, 150.0, n_periods=24, n_transient=20)
     np.testing.assert_allclose(res.poincare_dte_m[1], ref.poincare_dte_m, rtol=1e-12)
 
 
@@ -148,14 +147,7 @@ def test_lyapunov_matches_the_front_end_and_thread_count_does_not_matter(model: 
     r2 = bifurcation_sweep(speeds, n_threads=min(2, numba.config.NUMBA_NUM_THREADS), **kw)
     np.testing.assert_array_equal(r1.poincare_dte_m, r2.poincare_dte_m)
     np.testing.assert_array_equal(r1.lyapunov_per_s, r2.lyapunov_per_s)
-    ref = model.integrate(
-        model.static_state(15.0),
-        speed_rpm=6000.0,
-        torque_nm=15.0,
-        n_periods=24,
-        n_transient=20,
-        lyapunov=True,
-    )
+    ref = integrate_from_static(model, 6000.0, 15.0, n_periods=24, n_transient=20, lyapunov=True)
     assert r1.lyapunov_per_s[0] == pytest.approx(ref.lyapunov_per_s, rel=1e-9)
 
 

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from _runs import integrate_from_static  # tests/ is on sys.path
 from test_dynamics import BETA_B, GEAR, K_MESH, R_BP, linear_matrices, mesh_vector, smooth_table
 
 from ecvt_gym.dynamics import MESH_STAT_NAMES, N_STATE, STAT_NAMES, DynamicParameters, GearDynamics
@@ -18,7 +19,7 @@ from ecvt_gym.dynamics.results import reduce_stats
 def test_static_contact_deflection_is_force_over_stiffness(torque_nm: float) -> None:
     params = DynamicParameters(ste_amplitude_m=0.0)
     model = GearDynamics(gear=GEAR, params=params, stiffness=K_MESH)
-    res = model.integrate(model.static_state(torque_nm), speed_rpm=600.0, torque_nm=torque_nm, n_periods=20)
+    res = integrate_from_static(model, 600.0, torque_nm, n_periods=20)
     f_static = torque_nm / (R_BP * math.cos(BETA_B))  # hand statics, N
     assert res.static_mesh_force_n == pytest.approx(f_static, rel=1e-12)
     assert res.contact_deflection_mean_m == pytest.approx(f_static / K_MESH, rel=1e-9)
@@ -39,9 +40,7 @@ def test_linear_response_to_the_ste_matches_the_frequency_response() -> None:
     e_a, torque_nm, speed_rpm = 3.0e-6, 120.0, 4000.0
     params = DynamicParameters(half_backlash_m=0.0, ste_amplitude_m=e_a)
     model = GearDynamics(gear=GEAR, params=params, stiffness=K_MESH)
-    res = model.integrate(
-        model.static_state(torque_nm), speed_rpm=speed_rpm, torque_nm=torque_nm, n_periods=50, n_transient=400
-    )
+    res = integrate_from_static(model, speed_rpm, torque_nm, n_periods=50, n_transient=400)
     mass, stiffness, damping = linear_matrices(params, K_MESH)
     g = mesh_vector()
     c_mesh = 2.0 * params.mesh_damping_ratio * math.sqrt(K_MESH * mass[4, 4]) / math.cos(BETA_B)
@@ -67,7 +66,7 @@ def test_impacts_give_zero_force_while_apart_and_a_factor_above_one() -> None:
     """Light load with backlash and a large STE: the teeth separate, the force drops to zero there."""
     params = DynamicParameters(ste_amplitude_m=20e-6)
     model = GearDynamics(gear=GEAR, params=params, stiffness=smooth_table())
-    res = model.integrate(model.static_state(25.0), speed_rpm=6000.0, torque_nm=25.0, n_periods=100)
+    res = integrate_from_static(model, 6000.0, 25.0, n_periods=100)
     assert res.contact_loss_share > 0.0
     assert res.mesh_force_min_n <= 0.0 + 1e-9 or res.back_contact_share > 0.0
     assert res.contact_deflection_min_m <= 0.0
@@ -98,13 +97,8 @@ def test_sweep_points_carry_the_statistics_of_the_same_stretch() -> None:
     )
     assert tuple(res.mesh_statistics) == MESH_STAT_NAMES
     for i, speed in enumerate(speeds):
-        one = model.integrate(
-            model.static_state(60.0),
-            speed_rpm=speed,
-            torque_nm=60.0,
-            n_periods=16,
-            n_transient=40,
-            steps_per_period=int(res.steps_per_period[i]),
+        one = integrate_from_static(
+            model, speed, 60.0, n_periods=16, n_transient=40, steps_per_period=int(res.steps_per_period[i])
         )
         for name in MESH_STAT_NAMES:
             assert res.mesh_statistics[name][i] == pytest.approx(getattr(one, name), rel=1e-12), name

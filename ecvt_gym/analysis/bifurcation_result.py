@@ -17,10 +17,14 @@ from typing import Any
 import numpy as np
 
 from .._validation import check_choice
-from ..dynamics import MESH_STAT_NAMES
+from ..dynamics import MESH_STAT_NAMES, STAT_NAMES
 from ..dynamics._layout import STATUS_OK, STATUS_TEXT
 
-__all__ = ["BifurcationResult", "SweepBranchView"]
+__all__ = ["BifurcationResult", "SweepBranchView", "MOTION_STAT_NAMES"]
+
+#: The per-point statistics of the DTE coordinate (DTE mean, RMS, min, max; contact-loss and back-contact
+#: shares): the statistics of :data:`ecvt_gym.dynamics.STAT_NAMES` that are not the mesh's own.
+MOTION_STAT_NAMES = tuple(name for name in STAT_NAMES if name not in MESH_STAT_NAMES)
 
 
 @dataclass(frozen=True)
@@ -101,12 +105,7 @@ class BifurcationResult:
         "poincare_dte_velocity_m_s",
         "codes",
         "labels",
-        "dte_mean_m",
-        "dte_rms_m",
-        "dte_min_m",
-        "dte_max_m",
-        "contact_loss_share",
-        "back_contact_share",
+        *MOTION_STAT_NAMES,
         "status",
         "steps_per_period",
         "mesh_frequency_hz",
@@ -266,12 +265,7 @@ class BifurcationResult:
                         "label",
                         "code",
                         "lyapunov_per_s",
-                        "dte_mean_m",
-                        "dte_rms_m",
-                        "dte_min_m",
-                        "dte_max_m",
-                        "contact_loss_share",
-                        "back_contact_share",
+                        *MOTION_STAT_NAMES,
                         "steps_per_period",
                         "status",
                         *self.mesh_statistics,
@@ -287,12 +281,7 @@ class BifurcationResult:
                             self.labels[i],
                             int(self.codes[i]),
                             repr(float(lyap[i])),
-                            repr(float(self.dte_mean_m[i])),
-                            repr(float(self.dte_rms_m[i])),
-                            repr(float(self.dte_min_m[i])),
-                            repr(float(self.dte_max_m[i])),
-                            repr(float(self.contact_loss_share[i])),
-                            repr(float(self.back_contact_share[i])),
+                            *(repr(float(getattr(self, name)[i])) for name in MOTION_STAT_NAMES),
                             int(self.steps_per_period[i]),
                             STATUS_TEXT.get(int(self.status[i]), str(int(self.status[i]))),
                             *(repr(float(v[i])) for v in self.mesh_statistics.values()),

@@ -422,6 +422,21 @@ def _run(c, y0, t0, bounds, step, min_step, max_step, max_points, detect, n_iter
     return values, orbits, np.array(iters), special, end
 
 
+def _branch(parameter: str, period: int, run: tuple, t_start: float, settings: dict[str, Any]) -> OrbitBranch:
+    """The :class:`OrbitBranch` of a finished :func:`_run` (its values, orbits, iterations, points, end)."""
+    values, orbits, iters, special, end = run
+    return OrbitBranch(
+        parameter=parameter,
+        values=values,
+        period=period,
+        orbits=orbits,
+        special_points=special,
+        newton_iterations=iters,
+        seconds=time.perf_counter() - t_start,
+        settings={**settings, "end": end},
+    )
+
+
 def continue_orbit(
     system: GearDynamics | SingleDofBacklash,
     parameter: str,
@@ -498,28 +513,19 @@ def continue_orbit(
     # the first tangent from the augmented system oriented towards stop
     _, jac, _, _ = c.evaluate(y0)
     t0 = c.tangent(jac, t0)
-    values, orbits, iters, special, end = _run(
+    run = _run(
         c, y0, t0, (low, max(a, b)), step, min_step, max_step, max_points, detect, orbit.newton_iterations
     )
-    return OrbitBranch(
-        parameter=parameter,
-        values=values,
-        period=n,
-        orbits=orbits,
-        special_points=special,
-        newton_iterations=iters,
-        seconds=time.perf_counter() - t_start,
-        settings={
-            "start": a,
-            "stop": b,
-            "steps_per_period": family.steps_per_period,
-            "phase0": phase0,
-            "speed_rpm": speed_rpm,
-            "torque_nm": torque_nm,
-            "frequency_ratio": frequency_ratio,
-            "end": end,
-        },
-    )
+    settings = {
+        "start": a,
+        "stop": b,
+        "steps_per_period": family.steps_per_period,
+        "phase0": phase0,
+        "speed_rpm": speed_rpm,
+        "torque_nm": torque_nm,
+        "frequency_ratio": frequency_ratio,
+    }
+    return _branch(parameter, n, run, t_start, settings)
 
 
 def switch_branch(
@@ -572,16 +578,5 @@ def switch_branch(
     t1 = c.tangent(jac, t0)
     lo, hi = sorted((point.parameter_value, stop))
     span = hi - lo
-    values, orbits, iters, special, end = _run(
-        c, y1, t1, (lo - 0.05 * span, hi + 0.05 * span), step, 1e-6, max_step, max_points, detect, 0
-    )
-    return OrbitBranch(
-        parameter=branch.parameter,
-        values=values,
-        period=n,
-        orbits=orbits,
-        special_points=special,
-        newton_iterations=iters,
-        seconds=time.perf_counter() - t_start,
-        settings={**settings, "switched_from": point.parameter_value, "end": end},
-    )
+    run = _run(c, y1, t1, (lo - 0.05 * span, hi + 0.05 * span), step, 1e-6, max_step, max_points, detect, 0)
+    return _branch(branch.parameter, n, run, t_start, {**settings, "switched_from": point.parameter_value})

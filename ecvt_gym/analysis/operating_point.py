@@ -42,6 +42,14 @@ class OperatingPoint:
     summary: dict[str, Any]
 
 
+def _micrometres(res: Any, quantity: str) -> dict[str, float]:
+    """``<quantity>_{mean,rms,min,max}_um``: the four statistics of a length of ``res`` (m), in um."""
+    return {
+        f"{quantity}_{stat}_um": getattr(res, f"{quantity}_{stat}_m") * 1e6
+        for stat in ("mean", "rms", "min", "max")
+    }
+
+
 def simulate_point(
     model: Any,
     speed_rpm: float,
@@ -102,18 +110,12 @@ def simulate_point(
         "zero_one_k": None if math.isnan(cls.zero_one_k) else cls.zero_one_k,
         "lyapunov_per_s": res.lyapunov_per_s,
         "lyapunov_per_mesh_period": cls.lyapunov,
-        "dte_mean_um": res.dte_mean_m * 1e6,
-        "dte_rms_um": res.dte_rms_m * 1e6,
-        "dte_min_um": res.dte_min_m * 1e6,
-        "dte_max_um": res.dte_max_m * 1e6,
+        **_micrometres(res, "dte"),
         "dte_peak_to_peak_um": (res.dte_max_m - res.dte_min_m) * 1e6,
         "contact_loss_share": res.contact_loss_share,
         "back_contact_share": res.back_contact_share,
         # the mesh itself (the DTE coordinate above carries the backlash datum and the bearing deflections)
-        "contact_deflection_mean_um": res.contact_deflection_mean_m * 1e6,
-        "contact_deflection_rms_um": res.contact_deflection_rms_m * 1e6,
-        "contact_deflection_min_um": res.contact_deflection_min_m * 1e6,
-        "contact_deflection_max_um": res.contact_deflection_max_m * 1e6,
+        **_micrometres(res, "contact_deflection"),
         "mesh_force_mean_n": res.mesh_force_mean_n,
         "mesh_force_min_n": res.mesh_force_min_n,
         "mesh_force_max_n": res.mesh_force_max_n,

@@ -259,6 +259,14 @@ def plot_bifurcation_points(
     return ax
 
 
+def _sweep_axis_label(result: object, ax: Axes) -> Axes:
+    """Label the x axis with the sweep's own axis label (a parameter sweep's), where it has one."""
+    axis_label = getattr(result, "axis_label", None)
+    if isinstance(axis_label, str):
+        ax.set_xlabel(axis_label)
+    return ax
+
+
 def plot_bifurcation(result: object, ax: Axes | None = None, **kwargs: object) -> Axes:
     """Bifurcation diagram of a :class:`ecvt_gym.analysis.BifurcationResult`.
 
@@ -269,10 +277,7 @@ def plot_bifurcation(result: object, ax: Axes | None = None, **kwargs: object) -
     :param kwargs: passed on to :func:`plot_bifurcation_points` (marker_size, legend, title).
     """
     ax = plot_bifurcation_points(sweep_branches(result), ax=ax, **kwargs)  # type: ignore[arg-type]
-    axis_label = getattr(result, "axis_label", None)
-    if isinstance(axis_label, str):
-        ax.set_xlabel(axis_label)
-    return ax
+    return _sweep_axis_label(result, ax)
 
 
 def plot_lyapunov_curve(
@@ -326,10 +331,7 @@ def plot_lyapunov(result: object, ax: Axes | None = None, **kwargs: object) -> A
     :param kwargs: passed on to :func:`plot_lyapunov_curve` (per_period, teeth_pinion, title).
     """
     ax = plot_lyapunov_curve(sweep_branches(result), ax=ax, **kwargs)  # type: ignore[arg-type]
-    axis_label = getattr(result, "axis_label", None)
-    if isinstance(axis_label, str):
-        ax.set_xlabel(axis_label)
-    return ax
+    return _sweep_axis_label(result, ax)
 
 
 def plot_phase_portrait(

@@ -8,16 +8,11 @@ or, with ``--single-dof``, the nondimensional backlash oscillator :class:`ecvt_g
 from __future__ import annotations
 
 import argparse
-import json
-import math
-from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from ecvt_gym.cli._common import add_model_arguments, gear_dynamics_from_args
 
-__all__ = ["add_system_arguments", "system_from_args", "operating_point", "write_json"]
+__all__ = ["add_system_arguments", "system_from_args", "operating_point"]
 
 
 def add_system_arguments(parser: argparse.ArgumentParser, operating_point: bool = True) -> None:
@@ -64,24 +59,3 @@ def operating_point(system: Any, args: argparse.Namespace) -> tuple[Any, float, 
         speed = system.speed_rpm(args.omega)
         return system.model, speed, system.torque_nm(), f"single DOF, Omega {args.omega:g}"
     return system, args.speed_rpm, args.torque_nm, f"{args.speed_rpm:g} rpm, {args.torque_nm:g} N m"
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, (np.generic,)):
-        return _plain(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def write_json(path: Path, summary: dict[str, Any]) -> dict[str, Any]:
-    """Write ``summary`` (numpy values made plain, non-finite as null); return the plain copy."""
-    plain = _plain(summary)
-    Path(path).write_text(json.dumps(plain, indent=2))
-    return plain

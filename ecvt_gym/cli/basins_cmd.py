@@ -14,50 +14,40 @@ fractions, wall time).  The grid spans the DTE (um about the static DTE) and its
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-from typing import Any
 
 import numpy as np
 
 from ecvt_gym._validation import check_int_range
-from ecvt_gym.cli._common import add_out_argument, staged_output
-from ecvt_gym.cli._motion_options import add_system_arguments, operating_point, system_from_args, write_json
+from ecvt_gym.cli._common import add_period_arguments
+from ecvt_gym.cli._motion_options import add_system_arguments, operating_point, system_from_args
+from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["add_parser", "run"]
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
-def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "basins",
-        help=help_text,
-        description="Integrate a grid of initial conditions in parallel and label each by the attractor it "
-        "reaches (matched by Poincare points, classified); basin fractions and a picture.",
-    )
-    p.add_argument("--resolution", type=int, default=100, help="grid points per axis (default 100)")
-    p.add_argument(
-        "--first-range",
-        type=float,
-        nargs=2,
-        default=(-30.0, 30.0),
-        metavar=("LO", "HI"),
-        help="DTE about the static DTE (um; --single-dof: x), default -30 30",
-    )
-    p.add_argument(
-        "--second-range",
-        type=float,
-        nargs=2,
-        default=(-0.3, 0.3),
-        metavar=("LO", "HI"),
-        help="DTE rate (m/s; --single-dof: x'), default -0.3 0.3",
-    )
-    p.add_argument("--n-transient", type=int, default=300, help="discarded mesh periods (default 300)")
-    p.add_argument("--n-record", type=int, default=32, help="recorded mesh periods (default 32)")
-    add_out_argument(p, "basins")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    add_system_arguments(p)
-    p.set_defaults(func=run)
-    return p
+DESCRIPTION = (
+    "Integrate a grid of initial conditions in parallel and label each by the attractor it "
+    "reaches (matched by Poincare points, classified); basin fractions and a picture."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--resolution", type=int, default=100, help="grid points per axis (default 100)")
+    for axis, (lo, hi), what in (
+        ("first", (-30.0, 30.0), "DTE about the static DTE (um; --single-dof: x)"),
+        ("second", (-0.3, 0.3), "DTE rate (m/s; --single-dof: x')"),
+    ):
+        parser.add_argument(
+            f"--{axis}-range",
+            type=float,
+            nargs=2,
+            default=(lo, hi),
+            metavar=("LO", "HI"),
+            help=f"{what}, default {lo:g} {hi:g}",
+        )
+    add_period_arguments(parser, n_transient=300, n_record=32)
+    add_output_arguments(parser, "basins")
+    add_system_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -97,8 +87,7 @@ def run(args: argparse.Namespace) -> int:
         result.save_npz(out.path("basins.npz"))
         summary = write_json(out.path("basins.json"), {"operating_point": title, **result.summary()})
     if args.json:
-        json.dump(summary, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(summary)
     else:
         print(f"basins at {title}: {n} x {n} grid in {result.seconds:.1f} s")
         for a in result.attractors:

@@ -17,37 +17,37 @@ with speed across the sweep (the paper's 190 -> 10 and 10 -> 190 N m cases).  Th
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 import time
-from typing import Any
 
 import numpy as np
 
 from ecvt_gym._validation import check_int_range, check_range
-from ecvt_gym.cli._common import add_model_arguments, add_out_argument, gear_dynamics_from_args, staged_output
+from ecvt_gym.cli._common import add_model_arguments, add_period_arguments, gear_dynamics_from_args
+from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["add_parser", "run"]
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 MAX_SPEED_RPM = 100_000.0
 
 
-def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "bifurcation",
-        help=help_text,
-        description=(
-            "Sweep the pinion speed at a constant torque (or a torque ramp across the sweep), continuing the "
-            "state from one speed to the next, up, down or both; classify each point (nT / QP / chaos) and "
-            "plot the Poincare DTE against speed."
-        ),
+DESCRIPTION = (
+    "Sweep the pinion speed at a constant torque (or a torque ramp across the sweep), continuing the "
+    "state from one speed to the next, up, down or both; classify each point (nT / QP / chaos) and "
+    "plot the Poincare DTE against speed."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--speed-min", type=float, default=2000.0, help="lowest pinion speed (rpm, default 2000)"
     )
-    p.add_argument("--speed-min", type=float, default=2000.0, help="lowest pinion speed (rpm, default 2000)")
-    p.add_argument(
+    parser.add_argument(
         "--speed-max", type=float, default=16000.0, help="highest pinion speed (rpm, default 16000)"
     )
-    p.add_argument("--n-speeds", type=int, default=141, help="number of speeds, evenly spaced (default 141)")
-    torque = p.add_mutually_exclusive_group()
+    parser.add_argument(
+        "--n-speeds", type=int, default=141, help="number of speeds, evenly spaced (default 141)"
+    )
+    torque = parser.add_mutually_exclusive_group()
     torque.add_argument(
         "--torque-nm", type=float, default=None, help="constant pinion torque (N m, default 100)"
     )
@@ -59,18 +59,14 @@ def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
         default=None,
         help="torque (N m) changing linearly from START at --speed-min to END at --speed-max",
     )
-    p.add_argument("--direction", choices=("up", "down", "both"), default="up", help="sweep direction")
-    p.add_argument(
-        "--n-transient", type=int, default=400, help="discarded mesh periods per speed (default 400)"
+    parser.add_argument("--direction", choices=("up", "down", "both"), default="up", help="sweep direction")
+    add_period_arguments(parser, n_transient=400, n_record=200, per=" per speed")
+    parser.add_argument(
+        "--lyapunov", action="store_true", help="compute the largest Lyapunov exponent per speed"
     )
-    p.add_argument("--n-record", type=int, default=200, help="recorded mesh periods per speed (default 200)")
-    p.add_argument("--lyapunov", action="store_true", help="compute the largest Lyapunov exponent per speed")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    add_out_argument(p, "bifurcation")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    add_model_arguments(p)
-    p.set_defaults(func=run)
-    return p
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_output_arguments(parser, "bifurcation")
+    add_model_arguments(parser)
 
 
 def sweep_speeds_and_torques(args: argparse.Namespace) -> tuple[np.ndarray, float | np.ndarray]:
@@ -99,20 +95,6 @@ def _statistics_range(statistics: dict[str, np.ndarray]) -> dict[str, dict[str, 
             "max": float(finite.max()) if finite.size else None,
         }
     return out
-
-
-def _json_ready(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _json_ready(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_ready(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _json_ready(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
 
 
 def run(args: argparse.Namespace) -> int:
@@ -162,11 +144,9 @@ def run(args: argparse.Namespace) -> int:
             "sweep": result.summary(),
             "mesh_statistics_range": _statistics_range(result.mesh_statistics),
         }
-        summary = _json_ready(summary)
-        out.path(names["json"]).write_text(json.dumps(summary, indent=2))
+        summary = write_json(out.path(names["json"]), summary)
     if args.json:
-        json.dump(summary, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(summary)
     else:
         print(f"bifurcation sweep: {title}, {speeds.size} speeds, {wall:.1f} s")
         for direction, groups in summary["class_counts"].items():

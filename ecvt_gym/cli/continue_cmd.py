@@ -17,44 +17,41 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
-import sys
 from typing import Any
 
 import numpy as np
 
 from ecvt_gym._validation import check_int_range
-from ecvt_gym.cli._common import add_out_argument, staged_output
-from ecvt_gym.cli._motion_options import add_system_arguments, system_from_args, write_json
+from ecvt_gym.cli._motion_options import add_system_arguments, system_from_args
+from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["add_parser", "run"]
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
-def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "continue",
-        help=help_text,
-        description="Continue an nT orbit in a parameter by pseudo-arclength (stable and unstable parts), "
-        "locating folds, period doublings, Neimark-Sacker and grazing points.",
-    )
-    p.add_argument(
+DESCRIPTION = (
+    "Continue an nT orbit in a parameter by pseudo-arclength (stable and unstable parts), "
+    "locating folds, period doublings, Neimark-Sacker and grazing points."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
         "--parameter",
         default="speed_rpm",
         help="speed_rpm, torque_nm or a DynamicParameters field (gear); frequency_ratio, mean_force, "
         "alternating_force, damping_ratio or stiffness_variation (--single-dof)",
     )
-    p.add_argument("--start", type=float, default=2000.0, help="start value of the parameter (default 2000)")
-    p.add_argument("--stop", type=float, default=16000.0, help="end value (default 16000)")
-    p.add_argument("--period", type=int, default=1, help="n of the nT orbit (default 1)")
-    p.add_argument("--switch", action="store_true", help="continue the 2nT branch of the first doubling")
-    p.add_argument("--sweep", action="store_true", help="overlay an up and down brute-force sweep")
-    p.add_argument("--n-sweep", type=int, default=141, help="points of the --sweep (default 141)")
-    p.add_argument("--max-points", type=int, default=2000, help="branch points at most (default 2000)")
-    add_out_argument(p, "continue")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    add_system_arguments(p)
-    p.set_defaults(func=run)
-    return p
+    parser.add_argument(
+        "--start", type=float, default=2000.0, help="start value of the parameter (default 2000)"
+    )
+    parser.add_argument("--stop", type=float, default=16000.0, help="end value (default 16000)")
+    parser.add_argument("--period", type=int, default=1, help="n of the nT orbit (default 1)")
+    parser.add_argument("--switch", action="store_true", help="continue the 2nT branch of the first doubling")
+    parser.add_argument("--sweep", action="store_true", help="overlay an up and down brute-force sweep")
+    parser.add_argument("--n-sweep", type=int, default=141, help="points of the --sweep (default 141)")
+    parser.add_argument("--max-points", type=int, default=2000, help="branch points at most (default 2000)")
+    add_output_arguments(parser, "continue")
+    add_system_arguments(parser)
 
 
 def _fixed(system: Any, args: argparse.Namespace) -> dict[str, float]:
@@ -132,8 +129,7 @@ def run(args: argparse.Namespace) -> int:
             summary["sweep_hysteresis_axis_values"] = sweep.summary()["hysteresis_axis_values"]
         summary = write_json(out.path("continue.json"), summary)
     if args.json:
-        json.dump(summary, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(summary)
     else:
         for b in branches:
             n_stable = int(b.stable.sum())

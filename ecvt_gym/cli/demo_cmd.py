@@ -21,39 +21,36 @@ from typing import Any
 
 from ecvt_gym.cli._common import (
     add_model_arguments,
-    add_out_argument,
     constant_stiffness_from_args,
     dynamic_changes_from_args,
     gear_from_args,
-    staged_output,
+)
+from ecvt_gym.cli._output import add_out_argument, staged_output
+
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
+
+
+DESCRIPTION = (
+    "Run one short ECVTGear-v0 episode with a loss-minimising ratio rule, print a summary (energy, "
+    "DTE, motion classes, reward terms) and write OUT/dashboard.png, OUT/demo_summary.json and "
+    "OUT/demo_steps.csv."
 )
 
-__all__ = ["add_parser", "run"]
 
-
-def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ecvt_gym.drivetrain import CYCLE_NAMES
 
-    p = subparsers.add_parser(
-        "demo",
-        help=help_text,
-        description=(
-            "Run one short ECVTGear-v0 episode with a loss-minimising ratio rule, print a summary (energy, "
-            "DTE, motion classes, reward terms) and write OUT/dashboard.png, OUT/demo_summary.json and "
-            "OUT/demo_steps.csv."
-        ),
-    )
-    add_out_argument(p, "demo")
-    p.add_argument(
+    add_out_argument(parser, "demo")
+    parser.add_argument(
         "--cycle", default="wltc3b", choices=list(CYCLE_NAMES), help="drive cycle (default wltc3b)"
     )
-    p.add_argument("--steps", type=int, default=120, help="control intervals of 1 s to drive (default 120)")
-    p.add_argument("--start-s", type=int, default=0, help="cycle second to start at (default 0)")
-    p.add_argument("--seed", type=int, default=0, help="reset seed (default 0)")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    add_model_arguments(p)
-    p.set_defaults(func=run)
-    return p
+    parser.add_argument(
+        "--steps", type=int, default=120, help="control intervals of 1 s to drive (default 120)"
+    )
+    parser.add_argument("--start-s", type=int, default=0, help="cycle second to start at (default 0)")
+    parser.add_argument("--seed", type=int, default=0, help="reset seed (default 0)")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    add_model_arguments(parser)
 
 
 def _table(summary: dict[str, Any]) -> str:

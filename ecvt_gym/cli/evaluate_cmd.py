@@ -9,47 +9,30 @@ from __future__ import annotations
 
 import argparse
 
-from ecvt_gym.cli._common import (
-    agents_module,
-    default_out,
-    set_option_default,
-    staged_output,
-    train_extra_needed,
-)
+from ecvt_gym.cli._common import agents_module, set_option_default, train_extra_needed
+from ecvt_gym.cli._output import default_out, staged_output
 
 #: Wall time (s) of ``ecvt-gym evaluate`` with its defaults on the 2-core project machine (as in the README).
 DEFAULT_WALL_S = 30
 
 
-def add_parser(subparsers: argparse._SubParsersAction, help_text: str) -> argparse.ArgumentParser:
-    """Register ``evaluate`` and its options (those of ``ecvt_gym_agents.evaluate.add_arguments``)."""
-    parser = subparsers.add_parser(
-        "evaluate",
-        help=help_text,
-        description="Run the shipped (or a given) PPO model and the fixed, efficiency-optimal, lookahead and "
-        "random baselines deterministically on drive cycles; write results.md, CSV/JSON and PNGs (defaults: "
-        f"about {DEFAULT_WALL_S} s on 2 cores).",
-    )
+DESCRIPTION = (
+    "Run the shipped (or a given) PPO model and the fixed, efficiency-optimal, lookahead and "
+    "random baselines deterministically on drive cycles; write results.md, CSV/JSON and PNGs (defaults: "
+    f"about {DEFAULT_WALL_S} s on 2 cores)."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``evaluate`` (those of ``ecvt_gym_agents.evaluate.add_arguments``)."""
     agents_module("evaluate").add_arguments(parser)
     set_option_default(parser, "out", str(default_out("evaluate")))
-    parser.set_defaults(func=run)
-    return parser
 
 
 def run(args: argparse.Namespace) -> int:
     """Evaluate; prints the markdown table."""
     with staged_output(args.out) as out, train_extra_needed():
-        agents_module("evaluate").evaluate(
-            model=None if str(args.model).lower() == "none" else args.model,
-            cycles=args.cycles,
-            out_dir=out.staging,
-            policies=args.policies,
-            max_steps=args.max_steps,
-            seed=args.seed,
-            env_id=args.env_id,
-            lookahead_candidates=args.lookahead_candidates,
-            plots=not args.no_plots,
-        )
+        agents_module("evaluate").evaluate_from_args(args, out_dir=out.staging)
         table = out.path("results.md").read_text(encoding="utf-8")
     print(table)
     return 0

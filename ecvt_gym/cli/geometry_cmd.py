@@ -8,21 +8,20 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
-import sys
 
 from ecvt_gym.cli._common import add_gear_arguments, gear_from_args
+from ecvt_gym.cli._output import print_json
 
-__all__ = ["add_parser", "run"]
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
-def add_parser(subparsers, help_text: str) -> argparse.ArgumentParser:
-    parser = subparsers.add_parser(
-        "geometry",
-        help=help_text,
-        description="Derived geometry of the helical (or spur) gear pair: transverse quantities, base/tip/"
-        "root radii, working pressure angle and centre distance, line of action, contact ratios.",
-    )
+DESCRIPTION = (
+    "Derived geometry of the helical (or spur) gear pair: transverse quantities, base/tip/"
+    "root radii, working pressure angle and centre distance, line of action, contact ratios."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_gear_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print JSON (machine readable) instead of text")
     parser.add_argument(
@@ -30,8 +29,6 @@ def add_parser(subparsers, help_text: str) -> argparse.ArgumentParser:
         action="store_true",
         help="also report the slice-stiffness fits, ISO 6336-1 stiffness and mean TVMS at 10/70/130/190 N m",
     )
-    parser.set_defaults(func=run)
-    return parser
 
 
 def run(args: argparse.Namespace) -> int:
@@ -49,8 +46,7 @@ def run(args: argparse.Namespace) -> int:
         }
         if stiffness is not None:
             payload["stiffness"] = stiffness
-        json.dump(payload, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(payload)
         return 0
     width = max(len(k) for k in report)
     print(

@@ -1,12 +1,12 @@
 """Entry point of the ``ecvt-gym`` console command (also ``python -m ecvt_gym``).
 
-Each subcommand lives in its own module of :mod:`ecvt_gym.cli` and exposes two functions:
-``add_parser(subparsers, help_text)`` (registers its options) and ``run(args) -> int`` (parses nothing more,
-calls the library, prints, returns the exit code).  Only the module of the command given is imported, so
-``ecvt-gym geometry`` does not pay for matplotlib or the agents package; the others are listed by name and
-help line.  Exit codes: 0 done; 2 a bad option or an output folder that cannot be written (one line naming
-it); 1 a file-system failure during the run; 130 interrupted (Ctrl-C, one line saying what was kept).
-Output folders and the staging of files are described in :mod:`ecvt_gym.cli._common`.
+Each subcommand ``<name>`` lives in the module ``ecvt_gym.cli.<name>_cmd`` and exposes ``DESCRIPTION`` (the
+paragraph of its ``--help``), ``add_arguments(parser)`` (registers its options) and ``run(args) -> int``
+(parses nothing more, calls the library, prints, returns the exit code).  Only the module of the command given
+is imported, so ``ecvt-gym geometry`` does not pay for matplotlib or the agents package; the others are listed
+by name and help line.  Exit codes: 0 done; 2 a bad option or an output folder that cannot be written (one
+line naming it); 1 a file-system failure during the run; 130 interrupted (Ctrl-C, one line saying what was
+kept).  Output folders and the staging of files are described in :mod:`ecvt_gym.cli._output`.
 """
 
 from __future__ import annotations
@@ -15,37 +15,23 @@ import argparse
 import importlib
 import sys
 
-from ecvt_gym.cli._common import CommandInterrupted, package_version
+from ecvt_gym.cli._common import package_version
+from ecvt_gym.cli._output import CommandInterrupted
 
-# subcommand name -> (module in ecvt_gym.cli, one-line help)
-SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "geometry": ("geometry_cmd", "gear report: every derived quantity with units"),
-    "tvms": ("tvms_cmd", "TVMS at constant torques and under torque ramps (PNG plot, CSV/NPZ data)"),
-    "simulate": (
-        "simulate_cmd",
-        "one operating point: DTE trace, phase portrait, Poincare map, motion class",
-    ),
-    "bifurcation": (
-        "bifurcation_cmd",
-        "speed sweep: bifurcation diagram by motion class, Lyapunov exponent, NPZ/CSV/JSON",
-    ),
-    "orbit": ("orbit_cmd", "periodic orbit by shooting: Floquet multipliers, contact pattern"),
-    "continue": ("continue_cmd", "continue an orbit: folds, period doublings, grazing, frequency response"),
-    "basins": ("basins_cmd", "basins of attraction on a grid of initial conditions"),
-    "map": ("map_cmd", "regime map over speed x torque: motion class and Lyapunov exponent"),
-    "reproduce": (
-        "reproduce_cmd",
-        "regenerate the paper's figure set (TVMS, bifurcation, phase/Poincare) with an index page",
-    ),
-    "demo": (
-        "demo_cmd",
-        "drive part of a cycle in ECVTGear-v0 with a simple rule; summary table and dashboard",
-    ),
-    "train": ("train_cmd", "train a PPO ratio-scheduling agent (Stable-Baselines3; the [train] extra)"),
-    "evaluate": (
-        "evaluate_cmd",
-        "evaluate PPO and the baselines on held-out drive cycles (the [train] extra)",
-    ),
+# subcommand name (its module: ecvt_gym.cli.<name>_cmd) -> one-line help
+SUBCOMMANDS: dict[str, str] = {
+    "geometry": "gear report: every derived quantity with units",
+    "tvms": "TVMS at constant torques and under torque ramps (PNG plot, CSV/NPZ data)",
+    "simulate": "one operating point: DTE trace, phase portrait, Poincare map, motion class",
+    "bifurcation": "speed sweep: bifurcation diagram by motion class, Lyapunov exponent, NPZ/CSV/JSON",
+    "orbit": "periodic orbit by shooting: Floquet multipliers, contact pattern",
+    "continue": "continue an orbit: folds, period doublings, grazing, frequency response",
+    "basins": "basins of attraction on a grid of initial conditions",
+    "map": "regime map over speed x torque: motion class and Lyapunov exponent",
+    "reproduce": "regenerate the paper's figure set (TVMS, bifurcation, phase/Poincare) with an index page",
+    "demo": "drive part of a cycle in ECVTGear-v0 with a simple rule; summary table and dashboard",
+    "train": "train a PPO ratio-scheduling agent (Stable-Baselines3; the [train] extra)",
+    "evaluate": "evaluate PPO and the baselines on held-out drive cycles (the [train] extra)",
 }
 
 _EPILOG = (
@@ -78,10 +64,12 @@ def build_parser(
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     selected = None
-    for name, (module_name, help_text) in SUBCOMMANDS.items():
+    for name, help_text in SUBCOMMANDS.items():
         if name == command:
-            module = importlib.import_module(f"ecvt_gym.cli.{module_name}")
-            selected = module.add_parser(sub, help_text)
+            module = importlib.import_module(f"ecvt_gym.cli.{name}_cmd")
+            selected = sub.add_parser(name, help=help_text, description=module.DESCRIPTION)
+            module.add_arguments(selected)
+            selected.set_defaults(func=module.run)
         else:
             sub.add_parser(name, help=help_text)
     return parser, selected

@@ -13,40 +13,35 @@ point), ``map.npz`` (the grids) and ``map.json`` (class shares, wall time).  The
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-from typing import Any
 
 import numpy as np
 
 from ecvt_gym._validation import check_int_range
-from ecvt_gym.cli._common import add_model_arguments, add_out_argument, gear_dynamics_from_args, staged_output
-from ecvt_gym.cli._motion_options import write_json
+from ecvt_gym.cli._common import add_model_arguments, add_period_arguments, gear_dynamics_from_args
+from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["add_parser", "run"]
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
-def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "map",
-        help=help_text,
-        description="Classify the motion (nT / QP / chaos) and its largest Lyapunov exponent on a speed x "
-        "torque grid, every point independent and in parallel.",
+DESCRIPTION = (
+    "Classify the motion (nT / QP / chaos) and its largest Lyapunov exponent on a speed x "
+    "torque grid, every point independent and in parallel."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--speed-min", type=float, default=2000.0, help="lowest speed (rpm, default 2000)")
+    parser.add_argument("--speed-max", type=float, default=16000.0, help="highest speed (rpm, default 16000)")
+    parser.add_argument("--n-speeds", type=int, default=50, help="speeds (default 50)")
+    parser.add_argument("--torque-min", type=float, default=10.0, help="lowest torque (N m, default 10)")
+    parser.add_argument("--torque-max", type=float, default=190.0, help="highest torque (N m, default 190)")
+    parser.add_argument("--n-torques", type=int, default=10, help="torques (default 10)")
+    add_period_arguments(parser, n_transient=200, n_record=64)
+    parser.add_argument(
+        "--no-lyapunov", action="store_true", help="skip the Lyapunov exponents (half the time)"
     )
-    p.add_argument("--speed-min", type=float, default=2000.0, help="lowest speed (rpm, default 2000)")
-    p.add_argument("--speed-max", type=float, default=16000.0, help="highest speed (rpm, default 16000)")
-    p.add_argument("--n-speeds", type=int, default=50, help="speeds (default 50)")
-    p.add_argument("--torque-min", type=float, default=10.0, help="lowest torque (N m, default 10)")
-    p.add_argument("--torque-max", type=float, default=190.0, help="highest torque (N m, default 190)")
-    p.add_argument("--n-torques", type=int, default=10, help="torques (default 10)")
-    p.add_argument("--n-transient", type=int, default=200, help="discarded mesh periods (default 200)")
-    p.add_argument("--n-record", type=int, default=64, help="recorded mesh periods (default 64)")
-    p.add_argument("--no-lyapunov", action="store_true", help="skip the Lyapunov exponents (half the time)")
-    add_out_argument(p, "map")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    add_model_arguments(p)
-    p.set_defaults(func=run)
-    return p
+    add_output_arguments(parser, "map")
+    add_model_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -74,8 +69,7 @@ def run(args: argparse.Namespace) -> int:
         result.save_npz(out.path("map.npz"))
         summary = write_json(out.path("map.json"), result.summary())
     if args.json:
-        json.dump(summary, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(summary)
     else:
         shares = ", ".join(f"{k} {100 * v:.1f}%" for k, v in summary["shares"].items())
         print(f"regime map {n_s} speeds x {n_t} torques in {result.seconds:.1f} s: {shares}")

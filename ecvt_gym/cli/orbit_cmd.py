@@ -14,38 +14,33 @@ printed with ``--json``).  The work is :func:`ecvt_gym.analysis.orbits.find_peri
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from typing import Any
 
 import numpy as np
 
 from ecvt_gym._validation import check_int_range
-from ecvt_gym.cli._common import add_out_argument, staged_output
-from ecvt_gym.cli._motion_options import add_system_arguments, operating_point, system_from_args, write_json
+from ecvt_gym.cli._motion_options import add_system_arguments, operating_point, system_from_args
+from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["add_parser", "run"]
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
-def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "orbit",
-        help=help_text,
-        description="Find an nT periodic orbit by Newton shooting on the mesh-period Poincare map (Jacobian "
-        "from the variational equations), with its Floquet multipliers and contact pattern.",
-    )
-    p.add_argument("--period", type=int, default=1, help="n of the nT orbit (default 1)")
-    p.add_argument(
+DESCRIPTION = (
+    "Find an nT periodic orbit by Newton shooting on the mesh-period Poincare map (Jacobian "
+    "from the variational equations), with its Floquet multipliers and contact pattern."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--period", type=int, default=1, help="n of the nT orbit (default 1)")
+    parser.add_argument(
         "--n-transient", type=int, default=200, help="mesh periods integrated before Newton (default 200)"
     )
-    p.add_argument(
+    parser.add_argument(
         "--finite-differences", action="store_true", help="Newton with a finite-difference Jacobian (check)"
     )
-    add_out_argument(p, "orbit")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    add_system_arguments(p)
-    p.set_defaults(func=run)
-    return p
+    add_output_arguments(parser, "orbit")
+    add_system_arguments(parser)
 
 
 def _figure(orbit: Any, path: Any, title: str) -> None:
@@ -98,8 +93,7 @@ def run(args: argparse.Namespace) -> int:
         )
         summary = write_json(out.path("orbit.json"), {"operating_point": title, **orbit.summary()})
     if args.json:
-        json.dump(summary, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(summary)
     else:
         mu = ", ".join(f"{abs(m):.4f}" for m in orbit.multipliers[:4])
         print(f"{orbit.label} orbit at {title}: {'stable' if orbit.stable else 'unstable'}, |mu| {mu} ...")

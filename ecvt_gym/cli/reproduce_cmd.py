@@ -12,14 +12,12 @@ never mixes with the previous one (:mod:`ecvt_gym.cli._common`).
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-from typing import Any
 
-from ecvt_gym.cli._common import add_model_arguments, add_out_argument, gear_dynamics_from_args, staged_output
+from ecvt_gym.cli._common import add_model_arguments, gear_dynamics_from_args
+from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output
 from ecvt_gym.paper import FIDELITY
 
-__all__ = ["add_parser", "run"]
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 #: Wall time (s) of ``--fidelity quick`` on the project's 2-core machine, idle, kernels compiled (as in the
 #: README; 49-82 s measured at load 2.5-6), and the kernel compilation a first run adds (s).
@@ -27,19 +25,16 @@ QUICK_WALL_S = 25
 FIRST_RUN_COMPILE_S = 90
 
 
-def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "reproduce",
-        help=help_text,
-        description=(
-            "Regenerate the source paper's figure set into a folder: TVMS at 10/70/130/190 N m and under "
-            "torque ramps, bifurcation diagrams 2000-16000 rpm at the four torques and the two ramps with "
-            "Lyapunov exponents, phase portraits with Poincare points at the paper's speeds, DTE against "
-            "speed; index.html and index.md compare the trends with the paper's claims."
-        ),
-    )
-    add_out_argument(p, "reproduce")
-    p.add_argument(
+DESCRIPTION = (
+    "Regenerate the source paper's figure set into a folder: TVMS at 10/70/130/190 N m and under "
+    "torque ramps, bifurcation diagrams 2000-16000 rpm at the four torques and the two ramps with "
+    "Lyapunov exponents, phase portraits with Poincare points at the paper's speeds, DTE against "
+    "speed; index.html and index.md compare the trends with the paper's claims."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
         "--fidelity",
         choices=tuple(FIDELITY),
         default="quick",
@@ -47,11 +42,9 @@ def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
         "kernel compilation on a first run), paper (701 speeds and twice the periods: several times "
         "longer) or test (seconds, code paths only)",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    add_model_arguments(p)
-    p.set_defaults(func=run)
-    return p
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_output_arguments(parser, "reproduce")
+    add_model_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -66,8 +59,7 @@ def run(args: argparse.Namespace) -> int:
             quiet=args.json,
         )
     if args.json:
-        json.dump(result.to_dict(), sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(result.to_dict())
     else:
         print(f"reproduction ({args.fidelity}) written to {args.out} in {result.wall_time_s:.0f} s")
         print(f"  open {args.out / 'index.html'} (or index.md)")

@@ -14,39 +14,33 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from typing import Any
 
-from ecvt_gym.cli._common import add_model_arguments, add_out_argument, gear_dynamics_from_args, staged_output
+from ecvt_gym.cli._common import add_model_arguments, add_period_arguments, gear_dynamics_from_args
+from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output
 
-__all__ = ["add_parser", "run"]
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
-def add_parser(subparsers: Any, help_text: str) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "simulate",
-        help=help_text,
-        description=(
-            "Integrate the gear pair at one pinion speed and torque, discard a transient, then record mesh "
-            "periods: writes a PNG panel (DTE trace, phase portrait with Poincare points, DTE spectrum) and "
-            "prints the motion class (nT / QP / chaos) and DTE statistics."
-        ),
-    )
-    p.add_argument("--speed-rpm", type=float, required=True, help="pinion speed (rpm), in (0, 100000]")
-    p.add_argument(
+DESCRIPTION = (
+    "Integrate the gear pair at one pinion speed and torque, discard a transient, then record mesh "
+    "periods: writes a PNG panel (DTE trace, phase portrait with Poincare points, DTE spectrum) and "
+    "prints the motion class (nT / QP / chaos) and DTE statistics."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--speed-rpm", type=float, required=True, help="pinion speed (rpm), in (0, 100000]")
+    parser.add_argument(
         "--torque-nm", type=float, required=True, help="pinion torque (N m); negative: coast flank"
     )
-    p.add_argument("--n-transient", type=int, default=400, help="discarded mesh periods (default 400)")
-    p.add_argument("--n-record", type=int, default=200, help="recorded mesh periods (default 200)")
-    p.add_argument("--lyapunov", action="store_true", help="also compute the largest Lyapunov exponent")
-    p.add_argument("--max-period", type=int, default=32, help="largest period looked for (default 32)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the 0-1 test (default 0)")
-    add_out_argument(p, "simulate")
-    p.add_argument("--no-plot", action="store_true", help="skip the PNG panel")
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
-    add_model_arguments(p)
-    p.set_defaults(func=run)
-    return p
+    add_period_arguments(parser, n_transient=400, n_record=200)
+    parser.add_argument("--lyapunov", action="store_true", help="also compute the largest Lyapunov exponent")
+    parser.add_argument("--max-period", type=int, default=32, help="largest period looked for (default 32)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the 0-1 test (default 0)")
+    parser.add_argument("--no-plot", action="store_true", help="skip the PNG panel")
+    add_output_arguments(parser, "simulate", json_help="print one JSON object instead of text")
+    add_model_arguments(parser)
 
 
 def _number_tag(value: float) -> str:
@@ -115,8 +109,7 @@ def run(args: argparse.Namespace) -> int:
             summary["figure"] = str(out.final(f"{stem}.png"))
         out.path(f"{stem}.json").write_text(json.dumps(summary, indent=2))
     if args.json:
-        json.dump(summary, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(summary)
     else:
         _print_text(summary)
     return 0

@@ -12,21 +12,19 @@ import argparse
 import shlex
 import sys
 
-from ecvt_gym.cli._common import agents_module, default_out, set_option_default, train_extra_needed
+from ecvt_gym.cli._common import agents_module, set_option_default, train_extra_needed
+from ecvt_gym.cli._output import default_out
+
+DESCRIPTION = (
+    "Train PPO on ECVTGear-v0 from a zoo-style YAML file; resumable, with checkpoints, "
+    "evaluation on a held-out cycle and TensorBoard logs."
+)
 
 
-def add_parser(subparsers: argparse._SubParsersAction, help_text: str) -> argparse.ArgumentParser:
-    """Register ``train`` and its options (those of ``ecvt_gym_agents.train.add_arguments``)."""
-    parser = subparsers.add_parser(
-        "train",
-        help=help_text,
-        description="Train PPO on ECVTGear-v0 from a zoo-style YAML file; resumable, with checkpoints, "
-        "evaluation on a held-out cycle and TensorBoard logs.",
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``train`` (those of ``ecvt_gym_agents.train.add_arguments``)."""
     agents_module("train").add_arguments(parser)
     set_option_default(parser, "log_dir", str(default_out("train")))
-    parser.set_defaults(func=run)
-    return parser
 
 
 def run(args: argparse.Namespace) -> int:

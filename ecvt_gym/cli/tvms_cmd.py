@@ -17,18 +17,19 @@ from __future__ import annotations
 import argparse
 import math
 
-from ecvt_gym.cli._common import add_gear_arguments, add_out_argument, gear_from_args, staged_output
+from ecvt_gym.cli._common import add_gear_arguments, gear_from_args
+from ecvt_gym.cli._output import add_out_argument, staged_output
 
-__all__ = ["add_parser", "run"]
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
-def add_parser(subparsers, help_text: str) -> argparse.ArgumentParser:
-    parser = subparsers.add_parser(
-        "tvms",
-        help=help_text,
-        description="Time-varying mesh stiffness by slice theory over mesh periods at constant torques and "
-        "along torque ramps over pinion rotation.",
-    )
+DESCRIPTION = (
+    "Time-varying mesh stiffness by slice theory over mesh periods at constant torques and "
+    "along torque ramps over pinion rotation."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_gear_arguments(parser)
     parser.add_argument(
         "--torques",
@@ -70,8 +71,6 @@ def add_parser(subparsers, help_text: str) -> argparse.ArgumentParser:
         help="data formats written [csv npz]",
     )
     parser.add_argument("--no-plot", action="store_true", help="do not write the PNG")
-    parser.set_defaults(func=run)
-    return parser
 
 
 def run(args: argparse.Namespace) -> int:

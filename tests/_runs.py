@@ -1,0 +1,16 @@
+"""Helpers several test modules share (``tests/`` is on ``sys.path``; it is not a package)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def integrate_from_static(model: Any, speed_rpm: Any, torque_nm: float, **kwargs: Any) -> Any:
+    """``model.integrate`` started from the static state at ``torque_nm`` (the start most tests take).
+
+    :param model: a :class:`ecvt_gym.dynamics.GearDynamics`.
+    :param speed_rpm: pinion speed (rpm), a scalar or breakpoints.
+    :param torque_nm: constant pinion torque (N m).
+    :param kwargs: the other keywords of ``integrate`` (``n_periods``, ``n_transient``, ...).
+    """
+    return model.integrate(model.static_state(torque_nm), speed_rpm=speed_rpm, torque_nm=torque_nm, **kwargs)
