@@ -56,6 +56,8 @@ class RatioPolicy:
 
     name: str = "policy"
     needs_env: bool = False
+    #: methods of the unwrapped env this policy calls beyond the ECVTGear-v0 contract (checked by bind)
+    env_methods: tuple[str, ...] = ()
 
     def __init__(self, env: Any | None = None) -> None:
         self._env: Any | None = None
@@ -70,6 +72,11 @@ class RatioPolicy:
             if not callable(getattr(core, attr, None)):
                 raise TypeError(
                     f"env must provide {attr}() (the ECVTGear-v0 contract); got {type(core).__name__}"
+                )
+        for attr in self.env_methods:
+            if not callable(getattr(core, attr, None)):
+                raise TypeError(
+                    f"env must provide {attr}() for {type(self).__name__}; got {type(core).__name__}"
                 )
         if not hasattr(core, "current_ratio"):
             raise TypeError(
@@ -186,6 +193,7 @@ class EfficiencyOptimalPolicy(RatioPolicy):
 
     name = "efficiency"
     needs_env = True
+    env_methods = ("current_wheel_demand",)
 
     def __init__(self, n_candidates: int = 41, env: Any | None = None) -> None:
         self.n_candidates = check_int_range("n_candidates", n_candidates, 2, 10_000)
@@ -194,8 +202,6 @@ class EfficiencyOptimalPolicy(RatioPolicy):
 
     def bind(self, env: Any) -> EfficiencyOptimalPolicy:
         super().bind(env)
-        if not callable(getattr(self.env, "current_wheel_demand", None)):
-            raise TypeError("env must provide current_wheel_demand() for EfficiencyOptimalPolicy")
         self._grid = np.linspace(*ratio_bounds(self.env), self.n_candidates)
         return self
 
@@ -236,6 +242,7 @@ class LookaheadPolicy(RatioPolicy):
 
     name = "lookahead"
     needs_env = True
+    env_methods = ("lookahead_rewards",)
 
     def __init__(
         self,
@@ -259,8 +266,6 @@ class LookaheadPolicy(RatioPolicy):
 
     def bind(self, env: Any) -> LookaheadPolicy:
         super().bind(env)
-        if not callable(getattr(self.env, "lookahead_rewards", None)):
-            raise TypeError("env must provide lookahead_rewards(ratios) for LookaheadPolicy")
         self._grid = np.linspace(*ratio_bounds(self.env), self.n_candidates)
         self._efficiency = EfficiencyOptimalPolicy(env=env) if self.include_efficiency_optimum else None
         return self

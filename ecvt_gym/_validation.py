@@ -20,6 +20,7 @@ __all__ = [
     "check_int_range",
     "check_choice",
     "check_finite_array",
+    "check_broadcast",
 ]
 
 
@@ -100,6 +101,17 @@ def check_choice(name: str, value: object, choices: Iterable[object]) -> object:
     if value not in options:
         raise ValueError(f"{name} must be one of {options!r}, got {value!r}")
     return value
+
+
+def check_broadcast(**arrays: np.ndarray) -> list[np.ndarray]:
+    """Broadcast the named arrays together (contiguous); refuse shapes that do not, naming them and theirs."""
+    try:
+        out = np.broadcast_arrays(*arrays.values())
+    except ValueError:
+        names = ", ".join(arrays)
+        shapes = ", ".join(str(np.shape(a)) for a in arrays.values())
+        raise ValueError(f"{names} must broadcast together, got shapes {shapes}") from None
+    return [np.ascontiguousarray(a) for a in out]
 
 
 def check_finite_array(name: str, values: object, ndim: int | None = None, min_len: int = 1) -> np.ndarray:

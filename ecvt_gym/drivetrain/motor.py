@@ -31,7 +31,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from ecvt_gym._validation import check_finite_array, check_int_range, check_range
+from ecvt_gym._validation import check_broadcast, check_finite_array, check_int_range, check_range
 from ecvt_gym.drivetrain import _kernels as K
 from ecvt_gym.drivetrain import layout as L
 
@@ -40,16 +40,11 @@ __all__ = ["TractionMotor", "EfficiencyMap"]
 _RPM_TO_RAD_S = math.pi / 30.0
 
 
-def _speed_torque(name_t: str, torque: object, name_w: str, speed: object) -> tuple[np.ndarray, np.ndarray]:
-    t = check_finite_array(name_t, torque, min_len=1)
-    w = check_finite_array(name_w, speed, min_len=1)
-    try:
-        t, w = np.broadcast_arrays(t, w)
-    except ValueError:
-        raise ValueError(
-            f"{name_t} and {name_w} must broadcast together, got {t.shape} and {w.shape}"
-        ) from None
-    return np.ascontiguousarray(t), np.ascontiguousarray(w)
+def _torque_speed(torque_nm: object, speed_rad_s: object) -> tuple[np.ndarray, np.ndarray]:
+    t = check_finite_array("torque_nm", torque_nm, min_len=1)
+    w = check_finite_array("speed_rad_s", speed_rad_s, min_len=1)
+    t, w = check_broadcast(torque_nm=t, speed_rad_s=w)
+    return t, w
 
 
 def _finite_scalar(name: str, value: object) -> float | None:
@@ -262,7 +257,7 @@ class TractionMotor:
             lo = K.motor_min_torque(w, self._params)  # type: ignore[attr-defined]
             c = min(max(t, lo), hi)
             return c, t - c
-        tt, ww = _speed_torque("torque_nm", torque_nm, "speed_rad_s", speed_rad_s)
+        tt, ww = _torque_speed(torque_nm, speed_rad_s)
         hi, lo = self._envelope(ww)
         c = np.clip(tt, lo, hi)
         return c, tt - c
@@ -278,7 +273,7 @@ class TractionMotor:
         w = _finite_scalar("speed_rad_s", speed_rad_s)
         if t is not None and w is not None:
             return K.motor_loss_power(t, w, self._params)  # type: ignore[attr-defined]
-        tt, ww = _speed_torque("torque_nm", torque_nm, "speed_rad_s", speed_rad_s)
+        tt, ww = _torque_speed(torque_nm, speed_rad_s)
         out = np.empty(tt.size)
         K.motor_loss_power_array(tt.ravel(), ww.ravel(), self._params, out)  # type: ignore[attr-defined]
         return out.reshape(tt.shape)
@@ -289,7 +284,7 @@ class TractionMotor:
         :param torque_nm: motor torque, N m.
         :param speed_rad_s: motor speed, rad/s.
         """
-        tt, ww = _speed_torque("torque_nm", torque_nm, "speed_rad_s", speed_rad_s)
+        tt, ww = _torque_speed(torque_nm, speed_rad_s)
         out = np.empty((3, tt.size))
         K.motor_loss_components_array(tt.ravel(), ww.ravel(), self._params, out)  # type: ignore[attr-defined]
         return {
@@ -308,7 +303,7 @@ class TractionMotor:
         w = _finite_scalar("speed_rad_s", speed_rad_s)
         if t is not None and w is not None:
             return t * w + K.motor_loss_power(t, w, self._params)  # type: ignore[attr-defined]
-        tt, ww = _speed_torque("torque_nm", torque_nm, "speed_rad_s", speed_rad_s)
+        tt, ww = _torque_speed(torque_nm, speed_rad_s)
         return tt * ww + self.loss_power_w(tt, ww)
 
     # ------------------------------------------------------------------ maps

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ecvt_gym._validation import check_finite_array, check_int_range, check_range
+from ecvt_gym._validation import check_broadcast, check_finite_array, check_int_range, check_range
 from ecvt_gym.drivetrain import _kernels as K
 from ecvt_gym.drivetrain import layout as L
 from ecvt_gym.drivetrain.cycles import MAX_SPEED_KMH
@@ -253,14 +253,12 @@ class Drivetrain:
         t = check_finite_array("wheel_torque_nm", wheel_torque_nm, min_len=1)
         r = check_finite_array("ratio", ratio, min_len=1)
         a = check_finite_array("motor_acceleration_rad_s2", motor_acceleration_rad_s2, min_len=1)
-        try:
-            w, t, r, a = (np.ascontiguousarray(x).ravel() for x in np.broadcast_arrays(w, t, r, a))
-        except ValueError:
-            raise ValueError(
-                "wheel_speed_rad_s, wheel_torque_nm, ratio and motor_acceleration_rad_s2 must broadcast "
-                f"together, got shapes {np.shape(wheel_speed_rad_s)}, {np.shape(wheel_torque_nm)}, "
-                f"{np.shape(ratio)}, {np.shape(motor_acceleration_rad_s2)}"
-            ) from None
+        w, t, r, a = (
+            x.ravel()
+            for x in check_broadcast(
+                wheel_speed_rad_s=w, wheel_torque_nm=t, ratio=r, motor_acceleration_rad_s2=a
+            )
+        )
         lo, hi = self.variator.ratio_min, self.variator.ratio_max
         for name, values, low, high, unit in (
             ("wheel_speed_rad_s", w, 0.0, self.max_wheel_speed_rad_s, "rad/s"),
