@@ -22,9 +22,6 @@ from ecvt_gym.cli._common import add_period_arguments
 from ecvt_gym.cli._motion_options import add_system_arguments, operating_point, system_from_args
 from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
-
 DESCRIPTION = (
     "Integrate a grid of initial conditions in parallel and label each by the attractor it "
     "reaches (matched by Poincare points, classified); basin fractions and a picture."

@@ -25,8 +25,6 @@ from ecvt_gym._validation import check_int_range, check_range
 from ecvt_gym.cli._common import add_model_arguments, add_period_arguments, gear_dynamics_from_args
 from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
 MAX_SPEED_RPM = 100_000.0
 
 

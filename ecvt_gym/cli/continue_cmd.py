@@ -25,9 +25,6 @@ from ecvt_gym._validation import check_int_range
 from ecvt_gym.cli._motion_options import add_system_arguments, system_from_args
 from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
-
 DESCRIPTION = (
     "Continue an nT orbit in a parameter by pseudo-arclength (stable and unstable parts), "
     "locating folds, period doublings, Neimark-Sacker and grazing points."

@@ -27,9 +27,6 @@ from ecvt_gym.cli._common import (
 )
 from ecvt_gym.cli._output import add_out_argument, staged_output
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
-
 DESCRIPTION = (
     "Run one short ECVTGear-v0 episode with a loss-minimising ratio rule, print a summary (energy, "
     "DTE, motion classes, reward terms) and write OUT/dashboard.png, OUT/demo_summary.json and "

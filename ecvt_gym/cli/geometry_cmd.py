@@ -12,9 +12,6 @@ import dataclasses
 from ecvt_gym.cli._common import add_gear_arguments, gear_from_args
 from ecvt_gym.cli._output import print_json
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
-
 DESCRIPTION = (
     "Derived geometry of the helical (or spur) gear pair: transverse quantities, base/tip/"
     "root radii, working pressure angle and centre distance, line of action, contact ratios."

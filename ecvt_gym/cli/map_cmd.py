@@ -20,9 +20,6 @@ from ecvt_gym._validation import check_int_range
 from ecvt_gym.cli._common import add_model_arguments, add_period_arguments, gear_dynamics_from_args
 from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
-
 DESCRIPTION = (
     "Classify the motion (nT / QP / chaos) and its largest Lyapunov exponent on a speed x "
     "torque grid, every point independent and in parallel."

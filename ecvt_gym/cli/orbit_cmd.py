@@ -22,9 +22,6 @@ from ecvt_gym._validation import check_int_range
 from ecvt_gym.cli._motion_options import add_system_arguments, operating_point, system_from_args
 from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output, write_json
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
-
 DESCRIPTION = (
     "Find an nT periodic orbit by Newton shooting on the mesh-period Poincare map (Jacobian "
     "from the variational equations), with its Floquet multipliers and contact pattern."

@@ -17,8 +17,6 @@ from ecvt_gym.cli._common import add_model_arguments, gear_dynamics_from_args
 from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output
 from ecvt_gym.paper import FIDELITY
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
 #: Wall time (s) of ``--fidelity quick`` on the project's 2-core machine, idle, kernels compiled (as in the
 #: README; 49-82 s measured at load 2.5-6), and the kernel compilation a first run adds (s).
 QUICK_WALL_S = 25

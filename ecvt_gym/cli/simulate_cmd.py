@@ -19,9 +19,6 @@ from typing import Any
 from ecvt_gym.cli._common import add_model_arguments, add_period_arguments, gear_dynamics_from_args
 from ecvt_gym.cli._output import add_output_arguments, print_json, staged_output
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
-
 DESCRIPTION = (
     "Integrate the gear pair at one pinion speed and torque, discard a transient, then record mesh "
     "periods: writes a PNG panel (DTE trace, phase portrait with Poincare points, DTE spectrum) and "

@@ -20,9 +20,6 @@ import math
 from ecvt_gym.cli._common import add_gear_arguments, gear_from_args
 from ecvt_gym.cli._output import add_out_argument, staged_output
 
-__all__ = ["DESCRIPTION", "add_arguments", "run"]
-
-
 DESCRIPTION = (
     "Time-varying mesh stiffness by slice theory over mesh periods at constant torques and "
     "along torque ramps over pinion rotation."
