@@ -102,6 +102,13 @@ def _axes(ax: Axes | None) -> Axes:
     return ax
 
 
+def _set_ylabel_and_title(ax: Axes, ylabel: str, title: str | None, **title_kwargs: object) -> None:
+    """The y-axis label, and the title when one is given (``title_kwargs``: e.g. ``fontsize``)."""
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, **title_kwargs)
+
+
 @dataclass(frozen=True)
 class SweepBranch:
     """One direction of a speed sweep, as plain arrays.
@@ -241,9 +248,7 @@ def plot_bifurcation_points(
         if br.direction not in directions:
             directions.append(br.direction)
     ax.set_xlabel("pinion speed (rpm)")
-    ax.set_ylabel("Poincare DTE (um)")
-    if title:
-        ax.set_title(title)
+    _set_ylabel_and_title(ax, "Poincare DTE (um)", title)
     if legend and present:
         handles = [
             Line2D([], [], ls="", marker="s", color=CLASS_COLOURS[g], label=g)
@@ -316,9 +321,9 @@ def plot_lyapunov_curve(
         raise ValueError("no branch holds Lyapunov exponents: run the sweep with lyapunov=True")
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("pinion speed (rpm)")
-    ax.set_ylabel("largest Lyapunov exponent " + ("(per mesh period)" if per_period else "(1/s)"))
-    if title:
-        ax.set_title(title)
+    _set_ylabel_and_title(
+        ax, "largest Lyapunov exponent " + ("(per mesh period)" if per_period else "(1/s)"), title
+    )
     ax.legend(fontsize=7)
     return ax
 
@@ -420,9 +425,7 @@ def plot_spectrum(
         if positive.size:
             ax.set_yscale("log")
             ax.set_ylim(max(float(positive.max()) * 1e-6, float(positive.min())), float(positive.max()) * 2.0)
-    ax.set_ylabel(f"DTE amplitude (um), {spectrum.window} window")
-    if title:
-        ax.set_title(title, fontsize=9)
+    _set_ylabel_and_title(ax, f"DTE amplitude (um), {spectrum.window} window", title, fontsize=9)
     return ax
 
 
@@ -455,9 +458,7 @@ def plot_dte_trace(
         ax.scatter(tp * 1e3, xp * UM_PER_M, s=8, color=CLASS_COLOURS["chaos"], zorder=3, label="Poincare")
         ax.legend(fontsize=7)
     ax.set_xlabel("time (ms)")
-    ax.set_ylabel("DTE (um)")
-    if title:
-        ax.set_title(title, fontsize=9)
+    _set_ylabel_and_title(ax, "DTE (um)", title, fontsize=9)
     return ax
 
 
