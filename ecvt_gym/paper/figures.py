@@ -15,16 +15,7 @@ from typing import Any
 import numpy as np
 
 from ecvt_gym.analysis.operating_point import simulate_point
-from ecvt_gym.paper.cases import (
-    CASES,
-    PAPER_PHASE_POINTS,
-    SPEED_MAX_RPM,
-    SPEED_MIN_RPM,
-    TORQUES_NM,
-    Case,
-    Fidelity,
-    labels_agree,
-)
+from ecvt_gym.paper import cases
 
 __all__ = [
     "figure_dte_against_speed",
@@ -50,7 +41,7 @@ def figure_tvms_constant(ms: Any, path: Path, n_points: int) -> dict[str, Any]:
     fig = _new_figure(8.0, 4.2)
     ax = fig.subplots()
     stats = {}
-    for torque in TORQUES_NM:
+    for torque in cases.TORQUES_NM:
         k = np.asarray(ms.exact(phase, np.full(n_points, torque)))
         ax.plot(angle_deg, k * 1e-8, lw=1.2, label=f"{torque:g} N m")
         stats[f"{torque:g}"] = {
@@ -96,7 +87,7 @@ def figure_overview(sweeps: dict[str, Any], path: Path) -> None:
 
     fig = _new_figure(15.0, 8.5)
     axes = fig.subplots(2, 3, sharex=True).ravel()
-    for i, (ax, case) in enumerate(zip(axes, CASES, strict=True)):
+    for i, (ax, case) in enumerate(zip(axes, cases.CASES, strict=True)):
         if case.key in sweeps:
             plot_bifurcation(sweeps[case.key], ax=ax, marker_size=1.5, legend=(i == 0), title=case.title)
     fig.savefig(path, dpi=110)
@@ -108,17 +99,19 @@ def figure_lyapunov_overview(sweeps: dict[str, Any], path: Path) -> None:
 
     fig = _new_figure(15.0, 7.0)
     axes = fig.subplots(2, 3, sharex=True, sharey=True).ravel()
-    for ax, case in zip(axes, CASES, strict=True):
+    for ax, case in zip(axes, cases.CASES, strict=True):
         if case.key in sweeps:
             plot_lyapunov(sweeps[case.key], ax=ax, per_period=True, title=case.title)
     fig.savefig(path, dpi=110)
 
 
-def phase_panels(model: Any, case: Case, fid: Fidelity, path: Path, seed: int = 0) -> list[dict[str, Any]]:
+def phase_panels(
+    model: Any, case: cases.Case, fid: cases.Fidelity, path: Path, seed: int = 0
+) -> list[dict[str, Any]]:
     """Phase portraits with Poincare points at the paper's speeds for one case; one row per panel."""
     from ecvt_gym.analysis.plots import class_colour, plot_phase_portrait
 
-    points = PAPER_PHASE_POINTS[case.key]
+    points = cases.PAPER_PHASE_POINTS[case.key]
     if fid.phase_points is not None:
         points = points[: fid.phase_points]
     n = len(points)
@@ -153,7 +146,7 @@ def phase_panels(model: Any, case: Case, fid: Fidelity, path: Path, seed: int = 
                 "zero_one_k": s["zero_one_k"],
                 "lyapunov_per_mesh_period": s["lyapunov_per_mesh_period"],
                 "dte_rms_um": s["dte_rms_um"],
-                "agrees": labels_agree(paper_label, c.label),
+                "agrees": cases.labels_agree(paper_label, c.label),
             }
         )
     for ax in axes[n:]:
@@ -163,7 +156,7 @@ def phase_panels(model: Any, case: Case, fid: Fidelity, path: Path, seed: int = 
     return rows
 
 
-def figure_dte_against_speed(model: Any, fid: Fidelity, path: Path) -> dict[str, Any]:
+def figure_dte_against_speed(model: Any, fid: cases.Fidelity, path: Path) -> dict[str, Any]:
     """Mean contact deflection and alternating DTE (um) against speed at the four torques.
 
     The contact deflection is the mesh's own deflection (the normal approach less the backlash), without
@@ -171,11 +164,11 @@ def figure_dte_against_speed(model: Any, fid: Fidelity, path: Path) -> dict[str,
     its mean is what the teeth carry; the alternating DTE (RMS about the mean) is the vibration.  Each point
     starts from its static state.  The table also keeps the raw DTE coordinate's mean (``dte_mean_um``).
     """
-    speeds = np.linspace(SPEED_MIN_RPM, SPEED_MAX_RPM, fid.dte_speeds)
+    speeds = np.linspace(cases.SPEED_MIN_RPM, cases.SPEED_MAX_RPM, fid.dte_speeds)
     fig = _new_figure(10.0, 4.0)
     ax_mean, ax_rms = fig.subplots(1, 2, sharex=True)
     table: dict[str, Any] = {"speeds_rpm": speeds.tolist()}
-    for torque in TORQUES_NM:
+    for torque in cases.TORQUES_NM:
         means, contact, rms = [], [], []
         for speed in speeds:
             s = simulate_point(
