@@ -24,6 +24,7 @@ from ecvt_gym.analysis.continuation import continue_orbit
 from ecvt_gym.analysis.lyapunov_exponents import lyapunov_spectrum
 from ecvt_gym.analysis.orbits import find_periodic_orbit
 from ecvt_gym.analysis.regime_maps import regime_map
+from ecvt_gym.analysis.single_dof_sweep import frequency_sweep
 from ecvt_gym.dynamics import GearDynamics
 from ecvt_gym.dynamics._layout import S_X
 from ecvt_gym.dynamics.single_dof import SingleDofBacklash
@@ -32,19 +33,6 @@ from ecvt_gym.dynamics.tangent import tangent_map
 from ._common import Measure, load_average, machine_info, markdown_table, print_table, quick_parser
 
 OUTPUT = Path(__file__).resolve().parent / "RESULTS_orbits.md"
-
-
-def _frequency_sweep(osc: SingleDofBacklash, ratios: np.ndarray, direction: str):
-    """Bifurcation sweep of the single-DOF oscillator over frequency ratios Omega (300+64 periods a point)."""
-    return bifurcation_sweep(
-        [osc.speed_rpm(w) for w in ratios],
-        osc.torque_nm(),
-        direction=direction,
-        n_transient=300,
-        n_record=64,
-        model=osc.model,
-        progress=False,
-    )
 
 
 def _timed(fn):
@@ -175,7 +163,7 @@ def run(quick: bool = False) -> list[Measure]:
     pd = min(b2.points("period_doubling"))
     pd_point = next(sp for sp in b2.special_points if sp.parameter_value == pd)
     omegas = np.arange(0.55, 0.80, 0.005)
-    down = _frequency_sweep(osc2, omegas, "down")
+    down = frequency_sweep(osc2, omegas, "down")
     w = np.array([osc2.frequency_ratio(v) for v in down.speeds_rpm])
     jump = float(w[down.contact_loss_share == 0.0].max())
     out.append(
@@ -192,7 +180,7 @@ def run(quick: bool = False) -> list[Measure]:
         )
     )
     up_w = np.arange(1.15, 1.30, 0.005)
-    up = _frequency_sweep(osc2, up_w, "up")
+    up = frequency_sweep(osc2, up_w, "up")
     first_2t = float(up_w[np.argmax(up.codes == 2)])
     mu = pd_point.orbit.multipliers[np.argmin(np.abs(pd_point.orbit.multipliers + 1.0))]
     out.append(

@@ -14,6 +14,7 @@ import pytest
 
 from ecvt_gym.analysis import bifurcation_sweep
 from ecvt_gym.analysis.continuation import continue_orbit, switch_branch
+from ecvt_gym.analysis.single_dof_sweep import frequency_sweep
 from ecvt_gym.dynamics import GearDynamics
 from ecvt_gym.dynamics.single_dof import SingleDofBacklash
 
@@ -26,18 +27,6 @@ def impacting_oscillator() -> SingleDofBacklash:
 @pytest.fixture(scope="module")
 def impacting_branch(impacting_oscillator):
     return continue_orbit(impacting_oscillator, "frequency_ratio", 0.45, 2.1)
-
-
-def _sweep(osc, omegas, direction):
-    return bifurcation_sweep(
-        [osc.speed_rpm(w) for w in omegas],
-        osc.torque_nm(),
-        direction=direction,
-        n_transient=300,
-        n_record=64,
-        model=osc.model,
-        progress=False,
-    )
 
 
 def test_grazing_points_equal_the_linear_branch_result():
@@ -58,7 +47,7 @@ def test_grazing_points_equal_the_linear_branch_result():
 def test_fold_ending_the_impacting_branch_is_the_down_sweep_jump(impacting_oscillator, impacting_branch):
     lower_fold = min(impacting_branch.points("fold"))
     omegas = np.arange(0.55, 0.80, 0.005)  # from above the upper fold: only the impacting orbit there
-    down = _sweep(impacting_oscillator, omegas, "down")
+    down = frequency_sweep(impacting_oscillator, omegas, "down")
     w = np.array([impacting_oscillator.frequency_ratio(v) for v in down.speeds_rpm])
     impacting = down.contact_loss_share > 0.0
     assert impacting[np.argmax(w)] and not impacting[np.argmin(w)]
@@ -72,7 +61,7 @@ def test_period_doubling_is_the_up_sweep_band_edge(impacting_oscillator, impacti
     point = next(sp for sp in impacting_branch.special_points if sp.parameter_value == pd)
     assert np.min(np.abs(point.orbit.multipliers + 1.0)) < 1e-3  # one multiplier passes -1
     omegas = np.arange(1.15, 1.30, 0.005)
-    up = _sweep(impacting_oscillator, omegas, "up")
+    up = frequency_sweep(impacting_oscillator, omegas, "up")
     w = np.array([impacting_oscillator.frequency_ratio(v) for v in up.speeds_rpm])
     order = np.argsort(w)
     w, codes = w[order], up.codes[order]
@@ -150,16 +139,8 @@ def test_sweep_from_a_continued_state_follows_that_attractor(impacting_oscillato
     orbit = impacting_branch.orbits[i]
     assert orbit.stable and orbit.contact_loss_margin_m < 0.0
     omega = impacting_branch.values[i]
-    plain = _sweep(osc, [omega], "up")
-    started = bifurcation_sweep(
-        [osc.speed_rpm(omega)],
-        osc.torque_nm(),
-        n_transient=300,
-        n_record=64,
-        model=osc.model,
-        progress=False,
-        initial_state=orbit.state,
-    )
+    plain = frequency_sweep(osc, [omega], "up")
+    started = frequency_sweep(osc, [omega], "up", initial_state=orbit.state)
     assert plain.contact_loss_share[0] == 0.0 and started.contact_loss_share[0] > 0.0
     assert started.poincare_dte_m[0, -1] == pytest.approx(orbit.state[4], abs=1e-6 * orbit.dte_ptp_m)
     assert started.settings["initial_state"] == [float(v) for v in orbit.state]

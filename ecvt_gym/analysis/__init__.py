@@ -29,6 +29,7 @@ _LAZY = {
     "poincare_points": "ecvt_gym.analysis.signals",
     "bifurcation_sweep": "ecvt_gym.analysis.sweep",
     "BifurcationResult": "ecvt_gym.analysis.sweep",
+    "frequency_sweep": "ecvt_gym.analysis.single_dof_sweep",
     "plot_bifurcation": "ecvt_gym.analysis.plots",
     "plot_lyapunov": "ecvt_gym.analysis.plots",
     "plot_phase_portrait": "ecvt_gym.analysis.plots",

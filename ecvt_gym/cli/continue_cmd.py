@@ -62,6 +62,7 @@ def _fixed(system: Any, args: argparse.Namespace) -> dict[str, float]:
 def _sweep(system: Any, args: argparse.Namespace, n: int) -> tuple[Any, Any]:
     """The up and down sweep over the branch's range and the map from its axis to the parameter."""
     from ecvt_gym.analysis import bifurcation_sweep
+    from ecvt_gym.analysis.single_dof_sweep import frequency_sweep
     from ecvt_gym.dynamics.single_dof import SingleDofBacklash
 
     values = np.linspace(args.start, args.stop, n)
@@ -69,8 +70,7 @@ def _sweep(system: Any, args: argparse.Namespace, n: int) -> tuple[Any, Any]:
     if isinstance(system, SingleDofBacklash):
         if args.parameter != "frequency_ratio":
             raise ValueError("--sweep with --single-dof needs --parameter frequency_ratio")
-        speeds = [system.speed_rpm(v) for v in values]
-        res = bifurcation_sweep(speeds, system.torque_nm(), model=system.model, **common)
+        res = frequency_sweep(system, values, **common)
         return res, lambda s: np.array([system.frequency_ratio(v) for v in s])
     if args.parameter == "speed_rpm":
         return bifurcation_sweep(values, args.torque_nm, model=system, **common), None
