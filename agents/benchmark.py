@@ -218,17 +218,54 @@ def markdown(results: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def parse_tables(text: str) -> dict[str, dict[str, dict[str, str]]]:
+    """The per-cycle tables of :func:`markdown` read back: ``{cycle: {policy: {column: cell}}}``."""
+    out: dict[str, dict[str, dict[str, str]]] = {}
+    cycle = None
+    header: list[str] = []
+    for line in text.splitlines():
+        if line.startswith("### "):
+            cycle = line[4:].split(" ", 1)[0]
+            out[cycle] = {}
+        elif line.startswith("| policy |"):
+            header = [c.strip() for c in line.strip("|").split("|")]
+        elif cycle is not None and line.startswith("| ") and not line.startswith("|---"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            out[cycle][cells[0]] = dict(zip(header, cells, strict=True))
+    return out
+
+
+def summary_markdown(text: str) -> str:
+    """The README's summary (gap of the DP and of the two one-step rules to the efficiency rule, with the
+    scores) from the full tables :func:`markdown` wrote."""
+    tables = parse_tables(text)
+    lines = [
+        "| cycle | DP - rule | one-step oracle - rule (score) | jerk-aware rule - rule (score) |",
+        "|---|---|---|---|",
+    ]
+    for cycle, rows in tables.items():
+        cells = [rows["DP"]["vs rule (95 % CI)"]]
+        for name in ("one-step oracle", "jerk-aware rule"):
+            score = rows[name]["normalised score (95 % CI)"].split(" ", 1)[0]
+            cells.append(f"{rows[name]['vs rule (95 % CI)']} ({score})")
+        lines.append(f"| {cycle.upper()} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="ECVTGear-v0 benchmark table against the DP optimum")
     parser.add_argument("--cycles", nargs="+", default=["udds", "hwfet", "us06"])
     parser.add_argument("--draws", type=int, default=5)
     parser.add_argument("--oracle-candidates", type=int, default=11)
     parser.add_argument("--dp-ratios", type=int, default=21)
-    parser.add_argument("--out", default=None, help="write the Markdown tables here")
+    parser.add_argument(
+        "--out", default=None, help="write the Markdown tables here (docs/benchmark.md: the README's source)"
+    )
     args = parser.parse_args(argv)
     results = [evaluate_cycle(c, args.draws, args.oracle_candidates, args.dp_ratios) for c in args.cycles]
     text = markdown(results)
     print(text)
+    print(summary_markdown(text))
     if args.out:
         with open(args.out, "w", encoding="utf-8") as fh:
             fh.write(text + "\n")
