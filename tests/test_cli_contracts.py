@@ -370,6 +370,11 @@ def test_demo_passes_gear_and_model_options_to_the_environment() -> None:
     _, parser = build_parser("demo")
     assert _env_kwargs(parser.parse_args([])) == {}  # the environment's own defaults
     args = parser.parse_args(["--teeth-pinion", "30", "--half-backlash-um", "40", "--ste-um", "0"])
+    with pytest.raises(ValueError, match="--ste-um acts only with --excitation sinusoid"):
+        _env_kwargs(args)  # the environment's mesh is driven by the teeth by default
+    args = parser.parse_args(
+        ["--teeth-pinion", "30", "--half-backlash-um", "40", "--ste-um", "0", "--excitation", "sinusoid"]
+    )
     kwargs = _env_kwargs(args)
-    assert kwargs["gear"].teeth_pinion == 30
+    assert kwargs["gear"].teeth_pinion == 30 and kwargs["excitation"] == "sinusoid"
     assert kwargs["dynamics"] == {"half_backlash_m": pytest.approx(40e-6), "ste_amplitude_m": 0.0}

@@ -22,6 +22,7 @@ __all__ = [
     "agents_module",
     "constant_stiffness_from_args",
     "dynamic_changes_from_args",
+    "check_excitation_options",
     "gear_dynamics_from_args",
     "gear_from_args",
     "package_version",
@@ -155,10 +156,10 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--excitation",
         choices=("sinusoid", "teeth"),
-        default="sinusoid",
+        default=None,
         help="sinusoid: slice TVMS and the imposed STE (--ste-um), the paper's model; teeth: the loaded "
         "contact of the default EV micro-geometry (ev_micro_geometry) drives stiffness, STE and backlash "
-        "[sinusoid]",
+        "[analysis commands: sinusoid; demo: teeth, the environment's default]",
     )
 
 
@@ -185,6 +186,16 @@ def constant_stiffness_from_args(args: argparse.Namespace) -> float | None:
     return check_positive("--constant-stiffness-n-per-m", args.constant_stiffness_n_per_m, "N/m")
 
 
+def check_excitation_options(args: argparse.Namespace, default: str) -> str:
+    """``--excitation`` (or the command's ``default``), refusing ``--ste-um`` where the teeth set the STE."""
+    excitation = getattr(args, "excitation", None) or default
+    if excitation == "teeth" and getattr(args, "ste_um", None) is not None:
+        raise ValueError(
+            "--ste-um acts only with --excitation sinusoid (the teeth set the transmission error)"
+        )
+    return excitation
+
+
 def gear_dynamics_from_args(args: argparse.Namespace) -> Any:
     """The :class:`ecvt_gym.dynamics.GearDynamics` of the gear-pair and model options."""
     from ecvt_gym.dynamics import DynamicParameters, GearDynamics
@@ -192,7 +203,7 @@ def gear_dynamics_from_args(args: argparse.Namespace) -> Any:
     params = DynamicParameters(**dynamic_changes_from_args(args))
     gear = gear_from_args(args)
     stiffness = constant_stiffness_from_args(args)
-    excitation = getattr(args, "excitation", "sinusoid")
+    excitation = check_excitation_options(args, "sinusoid")
     if excitation == "teeth":
         if stiffness is not None:
             raise ValueError(

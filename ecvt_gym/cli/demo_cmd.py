@@ -8,8 +8,8 @@ The work is :func:`ecvt_gym.envs.demo.run_demo` (one episode with the loss-minim
 ``dashboard.png``, ``demo_summary.json`` and ``demo_steps.csv``); this command prints the summary table.  The
 files go into ``--out`` (default ``out/demo``; staged and moved in at the end, :mod:`ecvt_gym.cli._common`).
 The gear-pair and gear-model options are those of every gear command
-(:func:`ecvt_gym.cli._common.add_model_arguments`), passed to the environment's ``gear``, ``dynamics`` and
-``mesh_stiffness`` arguments.
+(:func:`ecvt_gym.cli._common.add_model_arguments`), passed to the environment's ``gear``, ``dynamics``,
+``mesh_stiffness`` and ``excitation`` arguments (the environment's default: the teeth drive the mesh).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from typing import Any
 
 from ecvt_gym.cli._common import (
     add_model_arguments,
+    check_excitation_options,
     constant_stiffness_from_args,
     dynamic_changes_from_args,
     gear_from_args,
@@ -93,6 +94,9 @@ def _env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     stiffness = constant_stiffness_from_args(args)
     if stiffness is not None:
         kwargs["mesh_stiffness"] = stiffness
+    excitation = check_excitation_options(args, "teeth")
+    if args.excitation is not None:
+        kwargs["excitation"] = excitation
     return kwargs
 
 
