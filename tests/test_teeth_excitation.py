@@ -10,23 +10,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ecvt_gym import gear as g
 from ecvt_gym.dynamics import DynamicParameters, GearDynamics
-from ecvt_gym.gear import (
-    FlankMicroGeometry,
-    GearMicroGeometry,
-    HelicalGearPair,
-    LoadedContact,
-    MeshMicroGeometry,
-    MeshStiffness,
-    ev_micro_geometry,
-)
 
-GEAR = HelicalGearPair()
+GEAR = g.HelicalGearPair()
 
 
 @pytest.fixture(scope="module")
 def ev_model():
-    return GearDynamics(GEAR, stiffness=LoadedContact(GEAR, ev_micro_geometry(GEAR)))
+    return GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, g.ev_micro_geometry(GEAR)))
 
 
 def _alternating_dte_ptp_m(model, torque_nm, speed_rpm=300.0, n_periods=3):
@@ -39,8 +31,8 @@ def _alternating_dte_ptp_m(model, torque_nm, speed_rpm=300.0, n_periods=3):
 
 def test_zero_micro_geometry_is_the_tvms_model():
     params = DynamicParameters(ste_amplitude_m=0.0)
-    teeth = GearDynamics(GEAR, params, stiffness=LoadedContact(GEAR, MeshMicroGeometry()))
-    tvms = GearDynamics(GEAR, params, stiffness=MeshStiffness(GEAR))
+    teeth = GearDynamics(GEAR, params, stiffness=g.LoadedContact(GEAR, g.MeshMicroGeometry()))
+    tvms = GearDynamics(GEAR, params, stiffness=g.MeshStiffness(GEAR))
     assert teeth.excitation.kind == "teeth" and tvms.excitation.kind == "sinusoid"
     assert np.abs(teeth.excitation.table[0]).max() == 0.0  # no STE
     for speed, torque in ((6000.0, 150.0), (3000.0, 10.0), (4000.0, -80.0)):
@@ -77,8 +69,8 @@ def test_the_imposed_sinusoid_dominates_where_the_teeth_give_a_few_tenths(ev_mod
 
 def test_runout_gives_the_once_per_revolution_order():
     z1 = GEAR.teeth_pinion
-    micro = MeshMicroGeometry(pinion=GearMicroGeometry(runout_eccentricity_um=5.0))
-    model = GearDynamics(GEAR, stiffness=LoadedContact(GEAR, micro, n_torque=8))
+    micro = g.MeshMicroGeometry(pinion=g.GearMicroGeometry(runout_eccentricity_um=5.0))
+    model = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, micro, n_torque=8))
     assert model.excitation.n_cycles == z1
     every = 8
     r = model.integrate(
@@ -96,12 +88,12 @@ def test_runout_gives_the_once_per_revolution_order():
 
 def test_coast_flank_has_its_own_micro_geometry():
     """Relief on the coast flanks only: drive-flank motion unchanged, coast-flank motion changed."""
-    relief = FlankMicroGeometry(tip_relief_um=20.0, tip_relief_start_roll_angle_deg=25.0)
-    coast_only = MeshMicroGeometry(
-        pinion=GearMicroGeometry(coast=relief), gear=GearMicroGeometry(coast=relief)
+    relief = g.FlankMicroGeometry(tip_relief_um=20.0, tip_relief_start_roll_angle_deg=25.0)
+    coast_only = g.MeshMicroGeometry(
+        pinion=g.GearMicroGeometry(coast=relief), gear=g.GearMicroGeometry(coast=relief)
     )
-    plain = GearDynamics(GEAR, stiffness=LoadedContact(GEAR, MeshMicroGeometry(), n_torque=8))
-    modified = GearDynamics(GEAR, stiffness=LoadedContact(GEAR, coast_only, n_torque=8))
+    plain = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, g.MeshMicroGeometry(), n_torque=8))
+    modified = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, coast_only, n_torque=8))
     drive = [_alternating_dte_ptp_m(m, 100.0) for m in (plain, modified)]
     coast = [_alternating_dte_ptp_m(m, -100.0) for m in (plain, modified)]
     assert drive[1] == pytest.approx(drive[0], rel=1e-6)
@@ -120,7 +112,7 @@ def test_static_state_uses_the_flank_unloaded_te_and_secant(ev_model):
 
 def test_a_loaded_contact_without_tables_is_refused():
     with pytest.raises(ValueError, match="build_tables=True"):
-        GearDynamics(GEAR, stiffness=LoadedContact(GEAR, ev_micro_geometry(GEAR), build_tables=False))
+        GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, g.ev_micro_geometry(GEAR), build_tables=False))
 
 
 def test_env_takes_the_teeth_excitation():
@@ -133,10 +125,10 @@ def test_env_takes_the_teeth_excitation():
         _, reward, terminated, truncated, info = env.step(env.action_space.sample())
         assert np.isfinite(reward)
     with pytest.raises(ValueError, match="micro_geometry acts only"):
-        gym.make("ECVTGear-v0", excitation="sinusoid", micro_geometry=MeshMicroGeometry())
+        gym.make("ECVTGear-v0", excitation="sinusoid", micro_geometry=g.MeshMicroGeometry())
     with pytest.raises(ValueError, match="mesh_stiffness needs excitation='sinusoid'"):
         gym.make("ECVTGear-v0", mesh_stiffness=3e8)
-    plain = gym.make("ECVTGear-v0", micro_geometry=MeshMicroGeometry())
+    plain = gym.make("ECVTGear-v0", micro_geometry=g.MeshMicroGeometry())
     assert np.abs(plain.unwrapped.dynamics.excitation.table).max() == 0.0  # perfect flanks: no STE
 
 
@@ -155,9 +147,9 @@ def test_pitch_error_pattern_gives_its_order_and_mesh_sidebands():
     z1 = GEAR.teeth_pinion
     i = np.arange(z1)
     pattern = 3.0 * np.sin(2.0 * np.pi * 2.0 * i / z1)
-    flank = FlankMicroGeometry(single_pitch_deviations_um=tuple(float(v) for v in pattern - pattern.mean()))
-    micro = MeshMicroGeometry(pinion=GearMicroGeometry(drive=flank, coast=flank))
-    model = GearDynamics(GEAR, stiffness=LoadedContact(GEAR, micro, n_torque=8))
+    flank = g.FlankMicroGeometry(single_pitch_deviations_um=tuple(float(v) for v in pattern - pattern.mean()))
+    micro = g.MeshMicroGeometry(pinion=g.GearMicroGeometry(drive=flank, coast=flank))
+    model = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, micro, n_torque=8))
     orders, spectrum = _dte_spectrum(model, 100.0, 1200.0, 4 * z1)
 
     def at(order):
@@ -182,7 +174,7 @@ def test_backlash_sweep_shares_the_teeth_tables(ev_model):
 
 
 def test_interfering_backlash_is_refused():
-    micro = MeshMicroGeometry(pinion=GearMicroGeometry(runout_eccentricity_um=5.0))
-    lc = LoadedContact(GEAR, micro, n_torque=8)
+    micro = g.MeshMicroGeometry(pinion=g.GearMicroGeometry(runout_eccentricity_um=5.0))
+    lc = g.LoadedContact(GEAR, micro, n_torque=8)
     with pytest.raises(ValueError, match="half_backlash_m must be at least"):
         GearDynamics(GEAR, DynamicParameters(half_backlash_m=0.0), stiffness=lc)
