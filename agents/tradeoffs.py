@@ -271,6 +271,11 @@ def _label(study: dict[str, Any]) -> str:
     return f"{study['cycle'].upper()} {study['start_s']}-{study['start_s'] + study['segment_s']} s"
 
 
+def _scored(study: dict[str, Any]) -> list[str]:
+    """The reference policies of a rate-limit study other than the rule (whose score is 0)."""
+    return [n for n in study["points"][0]["score"] if n not in ("efficiency rule", "DP")]
+
+
 def plot_rate_limit(studies: Sequence[dict[str, Any]], path: str | Path) -> Path:
     """Normalised score of each reference policy (left) and the DP - rule gap (right) against the rate
     limit, one line style per study."""
@@ -280,7 +285,7 @@ def plot_rate_limit(studies: Sequence[dict[str, Any]], path: str | Path) -> Path
     for i, study in enumerate(studies):
         rates = [p["rate_limit_per_s"] for p in study["points"]]
         ls = styles[i % len(styles)]
-        for j, name in enumerate(n for n in REFERENCE_POLICIES if n in study["points"][0]["score"]):
+        for j, name in enumerate(_scored(study)):
             score = [p["score"][name] for p in study["points"]]
             ax_s.plot(rates, score, ls, marker="o", color=f"C{j}", label=f"{name}, {_label(study)}")
         ax_g.plot(rates, [p["gap"] for p in study["points"]], ls, marker="s", color="k", label=_label(study))
@@ -330,13 +335,13 @@ def markdown(rate_studies: Sequence[dict[str, Any]], pareto: dict[str, Any] | No
     """Both studies as Markdown tables."""
     lines = []
     for study in rate_studies:
-        names = [n for n in REFERENCE_POLICIES if n in study["points"][0]["score"]]
+        names = _scored(study)
         lines += [
             f"#### Score against the rate limit: {_label(study)} (DP on {study['n_ratios']} ratios, seed "
             f"{study['seed']})",
             "",
             "| rate limit (1/s) | rule return | DP return | DP - rule | "
-            + " | ".join(f"score {n}" for n in names)
+            + " | ".join(f"{n} score" for n in names)
             + " | DP s |",
             "|---|---|---|---|" + "---|" * len(names) + "---|",
         ]
