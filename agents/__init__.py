@@ -10,6 +10,9 @@ repository root runs the same code):
 * :mod:`.evaluate` - deterministic evaluation on held-out cycles -> markdown table and plots
   (``python -m ecvt_gym_agents.evaluate``);
 * :mod:`.vec_env` - ``BatchedVecEnv``, the training envs' gear windows integrated together;
+* :mod:`.dp`, :mod:`.benchmark` - the DP optimum over a known cycle and the benchmark table scored against
+  it; :mod:`.tradeoffs` - the score against the variator's rate limit and the energy-NVH front
+  (``python -m ecvt_gym_agents.tradeoffs``);
 * ``models/ppo_ecvt.zip`` - a small trained PPO model (+ VecNormalize statistics, training record).
 """
 

@@ -127,8 +127,8 @@ def episode_summary(infos: Sequence[dict[str, Any]], dt_s: float = 1.0) -> dict[
     return out
 
 
-def _rollout(env: ECVTGearEnv, policy: RatioPolicy, seed: int, options: dict) -> list[dict[str, Any]]:
-    """One episode of ``policy``; its step infos."""
+def _rollout(env: ECVTGearEnv, policy: RatioPolicy, seed: int, options: dict) -> dict[str, float]:
+    """One episode of ``policy``; its :func:`episode_summary`."""
     obs, _ = env.reset(seed=seed, options=options)
     policy.bind(env)
     policy.reset()
@@ -138,7 +138,7 @@ def _rollout(env: ECVTGearEnv, policy: RatioPolicy, seed: int, options: dict) ->
         obs, _, term, trunc, info = env.step(action)
         infos.append(info)
         if term or trunc:
-            return infos
+            return episode_summary(infos, float(env.demand.dt_s))
 
 
 def _dp(
@@ -176,7 +176,7 @@ def rate_limit_study(
         env = make_env(cycle, segment_s, rate_limit_per_s=rate, variator=variator)
         result, dp_summary, seconds = _dp(env, n_ratios, seed, {"start_s": start_s})
         options = {"start_s": start_s, "ratio": result.start_ratio}
-        summary = {name: episode_summary(_rollout(env, p, seed, options)) for name, p in policies().items()}
+        summary = {name: _rollout(env, p, seed, options) for name, p in policies().items()}
         summary["DP"] = dp_summary
         rule = summary["efficiency rule"]["return"]
         best = dp_summary["return"]
@@ -244,7 +244,7 @@ def pareto_study(
             )
     env = make_env(cycle, segment_s, rate_limit_per_s, variator=variator)
     options = {"start_s": start_s} if start_ratio is None else {"start_s": start_s, "ratio": start_ratio}
-    rule = episode_summary(_rollout(env, EfficiencyOptimalPolicy(), seed, options))
+    rule = _rollout(env, EfficiencyOptimalPolicy(), seed, options)
     return {
         "cycle": cycle,
         "start_s": start_s,
