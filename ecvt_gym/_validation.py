@@ -124,7 +124,10 @@ def check_finite_array(name: str, values: object, ndim: int | None = None, min_l
         raise ValueError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
     if arr.size < min_len:
         raise ValueError(f"{name} must have at least {min_len} entries, got {arr.size}")
-    if not np.all(np.isfinite(arr)):
+    # a short array's sum through a list is finite exactly when every entry is (a NaN or an infinity makes
+    # it NaN or infinite; only an overflow of finite entries takes the full test below)
+    short_and_finite = arr.size <= 64 and math.isfinite(sum(arr.ravel().tolist()))
+    if not short_and_finite and not np.all(np.isfinite(arr)):
         bad = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
         raise ValueError(f"{name} must be finite everywhere; entry {bad} is {arr.ravel()[bad]!r}")
     return np.ascontiguousarray(arr)

@@ -75,6 +75,14 @@ MAX_TORQUE_NM = 100_000.0
 MAX_PERIODS = 50_000_000
 
 
+def _extremes(values: np.ndarray) -> tuple[float, float]:
+    """``(min, max)`` of finite 1-D breakpoints as floats (a short array through a list: no numpy call)."""
+    if values.size <= 64:
+        as_list = values.tolist()
+        return min(as_list), max(as_list)
+    return float(values.min()), float(values.max())
+
+
 class GearDynamics:
     """The 6-DOF helical gear pair with backlash, reduced to the DTE coordinate (MODEL.md section 5).
 
@@ -291,9 +299,13 @@ class GearDynamics:
         smallest tabulated stiffness).  Cheap enough to call for every environment step (a few us).
         """
         abs_torques = np.abs(np.asarray(torque_nm, dtype=np.float64)).ravel()
+        return self._pack(abs_torques, float(abs_torques.max()))
+
+    def _pack(self, abs_torques: np.ndarray, max_abs_torque_nm: float) -> np.ndarray:
+        """:meth:`packed_parameters` from ``|torque|`` (1-D float64) and its maximum."""
         v = self._base_vector.copy()
         v[P_C_MESH] = self.mesh_damping_n_s_per_m(float(abs_torques.sum()) / abs_torques.size)
-        x_static = abs(float(self._static_coordinates(float(abs_torques.max()), self._k_min, 0.0)[S_X]))
+        x_static = abs(float(self._static_coordinates(max_abs_torque_nm, self._k_min, 0.0)[S_X]))
         ex = self.excitation
         v[P_DIVERGENCE_BOUND] = 1.0e3 * (
             ex.half_backlash_bound_m(self.params) + ex.ste_bound_m(self.params) + x_static + 1e-6
@@ -399,14 +411,17 @@ class GearDynamics:
         if s.shape != (N_STATE,):
             raise ValueError(f"state must have shape ({N_STATE},), got {s.shape}")
         speeds = self._breakpoints("speed_rpm", speed_rpm)
-        if speeds.min() <= 0.0 or speeds.max() > MAX_SPEED_RPM:
+        speed_min, speed_max = _extremes(speeds)
+        if speed_min <= 0.0 or speed_max > MAX_SPEED_RPM:
             bad = speeds[(speeds <= 0.0) | (speeds > MAX_SPEED_RPM)][0]
             raise ValueError(
                 f"speed_rpm must be in (0, {MAX_SPEED_RPM:g}] rpm everywhere in a stretch "
                 f"(the mesh phase is the integration variable), got {bad!r}"
             )
         torques = self._breakpoints("torque_nm", torque_nm)
-        if np.abs(torques).max() > self.max_torque_nm:
+        torque_min, torque_max = _extremes(torques)
+        max_abs_torque = max(-torque_min, torque_max)
+        if max_abs_torque > self.max_torque_nm:
             raise ValueError(
                 f"torque_nm must be in [-{self.max_torque_nm:g}, {self.max_torque_nm:g}] N m (the range of "
                 "the mesh stiffness table; build a MeshStiffness with a larger max torque to go beyond), "
@@ -420,7 +435,7 @@ class GearDynamics:
         if not isinstance(lyapunov, (bool, np.bool_)):
             raise TypeError(f"lyapunov must be a bool, got {type(lyapunov).__name__}")
         if steps_per_period is None:
-            n_steps = self.steps_for_speed(float(speeds.min()))
+            n_steps = self.steps_for_speed(speed_min)
         else:
             n_steps = check_int_range("steps_per_period", steps_per_period, 4, MAX_STEPS_PER_MESH_PERIOD)
         n_traj = (n_periods * n_steps) // trajectory_every if trajectory_every > 0 else 0
@@ -431,7 +446,7 @@ class GearDynamics:
             n_transient=n_transient,
             n_record=n_periods,
             steps_per_period=n_steps,
-            params=self.packed_parameters(torques),
+            params=self._pack(np.abs(torques), max_abs_torque),
             stiffness_table=self.excitation.flank_table_n_per_m,
             ln_torque_grid=self.ln_torque_grid,
             excitation=self.excitation.table,
@@ -546,6 +561,8 @@ class GearDynamics:
 
     @staticmethod
     def _breakpoints(name: str, values: Any) -> np.ndarray:
+        if type(values) is float and values - values == 0.0:  # a finite Python float: no array to check
+            return np.full(1, values)
         arr = check_finite_array(name, values)
         if arr.ndim > 1:
             raise ValueError(f"{name} must be a scalar or 1-D breakpoints, got shape {arr.shape}")

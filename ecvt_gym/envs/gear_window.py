@@ -275,15 +275,17 @@ def prepare_window(
             None, quasi_static_window(dynamics, end_torque, end_speed, previous.phase), end_speed, end_torque
         )
     speed_bp, torque_bp = window_breakpoints(settings, speed_rpm, torque_nm)
-    if speed_bp.max() > MAX_SPEED_RPM or np.abs(torque_bp).max() > dynamics.max_torque_nm:
+    speeds, torques = speed_bp.tolist(), torque_bp.tolist()  # tens of breakpoints: plain floats are cheaper
+    max_speed, max_abs_torque = max(speeds), max(max(torques), -min(torques))
+    if max_speed > MAX_SPEED_RPM or max_abs_torque > dynamics.max_torque_nm:
         message = (
-            f"the gear pair left the model's range (pinion speed up to {speed_bp.max():.6g} rpm, limit "
-            f"{MAX_SPEED_RPM:g}; |torque| up to {np.abs(torque_bp).max():.6g} N m, limit "
+            f"the gear pair left the model's range (pinion speed up to {max_speed:.6g} rpm, limit "
+            f"{MAX_SPEED_RPM:g}; |torque| up to {max_abs_torque:.6g} N m, limit "
             f"{dynamics.max_torque_nm:g}): the episode ends"
         )
         window = quasi_static_window(dynamics, end_torque, 0.0, 0.0, failure=True, message=message)
         return WindowPlan(None, window, end_speed, end_torque)
-    state0 = previous.state if previous.integrated else dynamics.static_state(float(torque_bp[0]))
+    state0 = previous.state if previous.integrated else dynamics.static_state(torques[0])
     job = dynamics.job(
         state0,
         speed_rpm=speed_bp,
@@ -293,7 +295,7 @@ def prepare_window(
         phase0=previous.phase,
         trajectory_every=1 if keep_trace else 0,
         lyapunov=settings.lyapunov,
-        steps_per_period=settings.steps_for(dynamics, float(speed_bp.min())),
+        steps_per_period=settings.steps_for(dynamics, min(speeds)),
     )
     return WindowPlan(job, None, end_speed, end_torque, keep_trace)
 
@@ -329,8 +331,8 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
             code = 1
         if (
             not settings.classify
-            or settled(pdte, ptp, code)
             or n_periods + settings.n_record > settings.settle_max_periods
+            or settled(pdte, ptp, code)
         ):
             break
         job = dynamics.job(
@@ -390,7 +392,8 @@ def settled(poincare_dte_m: np.ndarray, dte_ptp_m: float, code: int) -> bool:
         return False
     if dte_ptp_m <= indicators.PTP_FLOOR_M:
         return True
-    worst = max(float(np.std(poincare_dte_m[j::code])) for j in range(code))
+    values = poincare_dte_m.tolist()
+    worst = max(indicators.std_of(values[j::code]) for j in range(code))
     return 2.0 * worst < SETTLED_SPREAD * dte_ptp_m
 
 

@@ -40,7 +40,7 @@ from ecvt_gym.analysis.classify import (
 )
 from ecvt_gym.analysis.zero_one import ZERO_ONE_MIN_POINTS
 
-__all__ = ["PTP_FLOOR_M", "PERIOD_TOL_SHARE", "poincare_spread", "motion_code", "aperiodicity"]
+__all__ = ["PTP_FLOOR_M", "PERIOD_TOL_SHARE", "poincare_spread", "std_of", "motion_code", "aperiodicity"]
 
 #: Below this DTE peak-to-peak (m) the Poincare spread is reported as 0: the motion is too small to resolve.
 PTP_FLOOR_M = 1e-9
@@ -57,10 +57,13 @@ def poincare_spread(poincare_dte_m: np.ndarray, dte_ptp_m: float) -> float:
     """
     if poincare_dte_m.size < 2 or dte_ptp_m <= PTP_FLOOR_M:
         return 0.0
-    values = poincare_dte_m.tolist()  # a few tens of samples: plain floats beat numpy's call overhead
+    return min(2.0 * std_of(poincare_dte_m.tolist()) / dte_ptp_m, 1.0)
+
+
+def std_of(values: list[float]) -> float:
+    """Population standard deviation of a few tens of floats (plain floats beat numpy's call overhead)."""
     mean = math.fsum(values) / len(values)
-    std = math.sqrt(math.fsum((v - mean) ** 2 for v in values) / len(values))
-    return min(2.0 * std / dte_ptp_m, 1.0)
+    return math.sqrt(math.fsum((v - mean) ** 2 for v in values) / len(values))
 
 
 def motion_code(
