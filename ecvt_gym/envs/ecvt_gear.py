@@ -345,6 +345,7 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
         self._done = True
         self.energy_totals: dict[str, float] = {}
         self.history: dict[str, list[float]] = {}
+        self._history_columns: tuple[list[float], ...] = ()
         #: ``(cycle time s, window)`` of the last integrated gear window with a trace (render modes only)
         self.last_window: tuple[float, Any] | None = None
         self._renderer = None
@@ -423,6 +424,7 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
         self._unmet_share = 0.0
         self.energy_totals = {k: 0.0 for k in ENERGY_KEYS}
         self.history = {key: [] for key in _HISTORY_KEYS}
+        self._history_columns = tuple(self.history.values())  # in the order of _HISTORY_KEYS
         self.last_window = None
         obs = self._get_obs()
         info = {"cycle": self.cycle.name, "start_s": self._start, "n_steps": self._n_steps, "ratio": ratio}
@@ -515,19 +517,23 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
         for k in ENERGY_KEYS:
             self.energy_totals[k] += out.energy_j[k]
         point = out.state.point
-        for key, value in (
-            ("time_s", info["time_s"]),
-            ("ratio", out.state.ratio),
-            ("ratio_commanded", info["ratio_commanded"]),
-            ("wheel_speed_rad_s", info["wheel_speed_rad_s"]),
-            ("wheel_torque_nm", info["wheel_torque_demand_nm"]),
-            ("motor_speed_rad_s", point.motor_speed_rad_s),
-            ("motor_torque_nm", point.motor_torque_nm),
-            ("motor_loss_w", point.motor_loss_w),
-            ("dte_ac_rms_um", gear.dte_ac_rms_m * 1e6),
-            ("reward", out.reward),
+        for column, value in zip(
+            self._history_columns,
+            (
+                info["time_s"],
+                out.state.ratio,
+                info["ratio_commanded"],
+                info["wheel_speed_rad_s"],
+                info["wheel_torque_demand_nm"],
+                point.motor_speed_rad_s,
+                point.motor_torque_nm,
+                point.motor_loss_w,
+                gear.dte_ac_rms_m * 1e6,
+                out.reward,
+            ),
+            strict=True,
         ):
-            self.history[key].append(value)
+            column.append(value)
         self._k += 1
         info["action_clipped"] = clipped
         info["n_action_clipped"] = self._n_action_clipped

@@ -19,6 +19,7 @@ vector environment can integrate the windows of several environments in one comp
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -28,7 +29,7 @@ from ecvt_gym.analysis.classify import code_to_label
 from ecvt_gym.drivetrain import layout as L
 from ecvt_gym.dynamics import GearDynamics
 from ecvt_gym.envs.gear_window import GearWindow, WindowPlan, WindowSettings, prepare_window, read_window
-from ecvt_gym.envs.reward import GearReward
+from ecvt_gym.envs.reward import COST_TERMS, GearReward
 
 __all__ = [
     "ENERGY_KEYS",
@@ -61,6 +62,9 @@ ENERGY_KEYS = (
 UNMET_TOLERANCE_J = 1e-3
 
 _RPM_PER_RAD_S = 30.0 / math.pi
+# the info keys of each cost's reward contribution and of each energy flow
+_REWARD_INFO_KEYS = tuple("reward_" + name for name in COST_TERMS)
+_ENERGY_INFO_KEYS = tuple(f"energy_{key}_j" for key in ENERGY_KEYS)
 # the ramp's columns read once per interval: the two clipping flags and the traction deficit
 _FLAG_AND_DEFICIT_COLUMNS = (L.OP_TORQUE_LIMITED, L.OP_OVERSPEED, L.OP_TRACTION_DEFICIT)
 
@@ -152,8 +156,13 @@ def begin_interval(
     # 3. the gear window starts from the carried state, i.e. at the previous interval's end point: prepend
     # it, so that the jump of the cycle's acceleration between intervals becomes a short ramp, not a step
     prev = state.point
-    speed_rpm = np.concatenate(([prev.motor_speed_rad_s], rows[:, L.OP_MOTOR_SPEED])) * _RPM_PER_RAD_S
-    torque_nm = np.concatenate(([prev.motor_torque_nm], rows[:, L.OP_MOTOR_TORQUE]))
+    speed_rpm = np.empty(rows.shape[0] + 1)
+    speed_rpm[0] = prev.motor_speed_rad_s
+    speed_rpm[1:] = rows[:, L.OP_MOTOR_SPEED]
+    speed_rpm *= _RPM_PER_RAD_S
+    torque_nm = np.empty(rows.shape[0] + 1)
+    torque_nm[0] = prev.motor_torque_nm
+    torque_nm[1:] = rows[:, L.OP_MOTOR_TORQUE]
     window = prepare_window(model.dynamics, model.window, state.gear, speed_rpm, torque_nm, keep_trace)
     return IntervalPlan(
         state=state,
@@ -182,7 +191,7 @@ def end_interval(model: IntervalModel, plan: IntervalPlan) -> IntervalOutcome:
     per_nm = 1.0 / (vehicle.wheel_radius_m * vehicle.inertial_mass_kg)
     deficit_acc = [v * per_nm for v in deficit_nm]
     jerk_variation = abs(deficit_acc[0] - plan.state.deficit_acceleration_mps2) + sum(
-        abs(b - a) for a, b in zip(deficit_acc, deficit_acc[1:], strict=False)
+        map(abs, map(operator.sub, deficit_acc[1:], deficit_acc))
     )
     demand_traction_j = max(e["wheel"], 0.0) + e["unmet"]
     unmet_share = min(e["unmet"] / demand_traction_j, 1.0) if demand_traction_j > 0.0 else 0.0
@@ -230,10 +239,9 @@ def end_interval(model: IntervalModel, plan: IntervalPlan) -> IntervalOutcome:
     info.update(costs)
     # the flag (its 0/1 cost is reward_numerical_failure)
     info["numerical_failure"] = gear.failure
-    for name, value in contributions.items():
-        info["reward_" + name] = value
-    for key in ENERGY_KEYS:
-        info[f"energy_{key}_j"] = e[key]
+    info.update(zip(_REWARD_INFO_KEYS, contributions.values(), strict=True))
+    energy_j = {key: e[key] for key in ENERGY_KEYS}
+    info.update(zip(_ENERGY_INFO_KEYS, energy_j.values(), strict=True))
     if gear.failure:
         info["failure_message"] = gear.failure_message
     next_state = IntervalState(
@@ -247,7 +255,7 @@ def end_interval(model: IntervalModel, plan: IntervalPlan) -> IntervalOutcome:
         state=next_state,
         reward=float(reward),
         costs=costs,
-        energy_j={key: e[key] for key in ENERGY_KEYS},
+        energy_j=energy_j,
         unmet_share=unmet_share,
         failure=gear.failure,
         info=info,

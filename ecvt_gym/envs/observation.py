@@ -15,7 +15,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -79,8 +79,7 @@ class ObservationRow:
     value: Callable[..., float]
 
 
-@dataclass(frozen=True)
-class ObservationInputs:
+class ObservationInputs(NamedTuple):
     """What the observation reads at the start of a control interval (all plain floats, SI units).
 
     :param wheel_speed: demanded wheel speed of the interval and the ``preview_s`` following ones, already
