@@ -304,7 +304,10 @@ class GearDynamics:
     def _pack(self, abs_torques: np.ndarray, max_abs_torque_nm: float) -> np.ndarray:
         """:meth:`packed_parameters` from ``|torque|`` (1-D float64) and its maximum."""
         v = self._base_vector.copy()
-        v[P_C_MESH] = self.mesh_damping_n_s_per_m(float(abs_torques.sum()) / abs_torques.size)
+        mean_abs_torque = (
+            max_abs_torque_nm if abs_torques.size == 1 else float(abs_torques.sum()) / abs_torques.size
+        )
+        v[P_C_MESH] = self.mesh_damping_n_s_per_m(mean_abs_torque)
         x_static = abs(float(self._static_coordinates(max_abs_torque_nm, self._k_min, 0.0)[S_X]))
         ex = self.excitation
         v[P_DIVERGENCE_BOUND] = 1.0e3 * (
