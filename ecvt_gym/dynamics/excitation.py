@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -58,17 +59,28 @@ class MeshExcitation:
     table: np.ndarray
     n_cycles: int
 
-    def ste_and_half_backlash_m(self, phase: float, params: Any) -> tuple[float, float]:
-        """The STE e and the half backlash b (m, along the tooth normal) at mesh ``phase`` (cycles)."""
+    def ste_and_half_backlash_m(self, phase: Any, params: Any) -> tuple[Any, Any]:
+        """The STE e and the half backlash b (m, along the tooth normal) at mesh phase(s) (cycles): floats
+        for a float, arrays for an array."""
+        p = np.asarray(phase, dtype=np.float64)
         if self.n_cycles == 0:
-            e = params.ste_amplitude_m * math.sin(2.0 * math.pi * phase + params.ste_phase_rad)
-            return e, params.half_backlash_m
+            e = params.ste_amplitude_m * np.sin(2.0 * math.pi * p + params.ste_phase_rad)
+            b = np.full_like(e, params.half_backlash_m)
+        else:
+            columns, ste, widening = self._closed_rows
+            x = np.mod(p / self.n_cycles, 1.0) * (columns.size - 1)
+            e = np.interp(x, columns, ste)
+            b = params.half_backlash_m + np.interp(x, columns, widening)
+        if e.ndim == 0:
+            return float(e), float(b)
+        return e, b
+
+    @cached_property
+    def _closed_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Column numbers 0..n and the STE and backlash-widening rows closed periodically (column n = 0)."""
         n = self.table.shape[1]
-        x = (phase / self.n_cycles) % 1.0 * n
-        grid = np.arange(n + 1)
-        e = float(np.interp(x, grid, np.append(self.table[EXC_STE], self.table[EXC_STE, 0])))
-        widening = np.append(self.table[EXC_HALF_BACKLASH], self.table[EXC_HALF_BACKLASH, 0])
-        return e, params.half_backlash_m + float(np.interp(x, grid, widening))
+        closed = np.concatenate([self.table, self.table[:, :1]], axis=1)
+        return np.arange(n + 1, dtype=np.float64), closed[EXC_STE], closed[EXC_HALF_BACKLASH]
 
     def ste_bound_m(self, params: Any) -> float:
         """Largest |STE| (m)."""

@@ -138,6 +138,7 @@ class GearDynamics:
         self.table_n_per_m = self.excitation.drive_table_n_per_m
         self.ln_torque_grid = self.excitation.ln_torque_grid
         self._row_means = self.table_n_per_m.mean(axis=1)
+        self._phase_columns = np.arange(self.table_n_per_m.shape[1] + 1, dtype=np.float64)
         self._k_min = float(self.excitation.flank_table_n_per_m.min())
         self.base_radius_pinion_m = check_range("base_radius_pinion_m", geo.base_radius_pinion_m, 0.0, 10.0)
         self.base_radius_gear_m = check_range("base_radius_gear_m", geo.base_radius_gear_m, 0.0, 10.0)
@@ -340,10 +341,15 @@ class GearDynamics:
         :param phases: mesh phases (cycles).
         """
         t = self._check_torque("torque_nm", torque_nm)
-        out = np.empty(len(phases))
-        for i, ph in enumerate(phases):
-            out[i] = self.static_state(t, float(ph))[S_X]
-        return out
+        ph = np.asarray(phases, dtype=np.float64).ravel()
+        e, b = self.excitation.ste_and_half_backlash_m(ph, self.params)
+        # the bearings' share (an infinitely stiff mesh without backlash), then the mesh's at each phase
+        bearings = self._static_coordinates(t, math.inf, 0.0, 0.0)[S_X]
+        cb = math.cos(self.base_helix_angle_rad)
+        if t == 0.0:
+            return bearings + e / cb
+        f_n = t / (self.base_radius_pinion_m * cb)
+        return bearings + (np.copysign(b, t) + f_n / self._stiffness_at(ph, t) + e) / cb
 
     def _check_torque(self, name: str, torque_nm: Any) -> float:
         return check_range(name, torque_nm, -self.max_torque_nm, self.max_torque_nm, unit="N m")
@@ -367,15 +373,22 @@ class GearDynamics:
             return self._static_coordinates(t, k, e, b)
         return self._static_coordinates(t, k, e)
 
-    def _stiffness_at(self, phase: float, torque_nm: float) -> float:
-        """The loaded flank's stiffness (the coast flank's for torque < 0) at a phase (N/m)."""
-        from ..gear._mesh_stiffness_kernel import mesh_stiffness_interp
+    def _stiffness_at(self, phase: Any, torque_nm: float) -> Any:
+        """The loaded flank's stiffness (the coast flank's for torque < 0) at mesh phase(s) (N/m): the table
+        row at |T| by the kernels' torque coordinate, then periodic-linear in phase (the coast flank read at
+        the mirrored phase, as the kernels do)."""
+        from ..gear._mesh_stiffness_kernel import torque_coordinate
 
         flanks = self.excitation.flank_table_n_per_m
         n = flanks.shape[1] // 2
         coast = torque_nm < 0.0
         table = flanks[:, n:] if coast else flanks[:, :n]
-        return float(mesh_stiffness_interp(table, self.ln_torque_grid, phase, abs(torque_nm), coast))
+        i0, ft = torque_coordinate(self.ln_torque_grid, abs(float(torque_nm)))
+        row = table[0] if table.shape[0] == 1 else (1.0 - ft) * table[i0] + ft * table[i0 + 1]
+        p = np.asarray(phase, dtype=np.float64)
+        x = np.mod(-p if coast else p, 1.0) * n
+        value = np.interp(x, self._phase_columns, np.append(row, row[0]))
+        return float(value) if value.ndim == 0 else value
 
     # ----- integration ------------------------------------------------------------------------------------
     def steps_for_speed(self, speed_rpm: float) -> int:
