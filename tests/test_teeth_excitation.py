@@ -178,3 +178,25 @@ def test_interfering_backlash_is_refused():
     lc = g.LoadedContact(GEAR, micro, n_torque=8)
     with pytest.raises(ValueError, match="half_backlash_m must be at least"):
         GearDynamics(GEAR, DynamicParameters(half_backlash_m=0.0), stiffness=lc)
+
+
+def test_env_info_reports_the_mesh_deflection_and_dynamic_factor():
+    import gymnasium as gym
+
+    env = gym.make("ECVTGear-v0", cycle="udds", segment_s=30)
+    env.reset(seed=1, options={"start_s": 200})
+    seen = False
+    for _ in range(30):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        if info["gear_integrated"] and info["motor_torque_nm"] > 20.0:
+            seen = True
+            model = env.unwrapped.dynamics
+            static = model.static_contact_deflection_m(info["motor_torque_nm"]) * 1e6
+            # the window's mean approach is the static one (the dynamic part averages out), far below the
+            # raw DTE coordinate, which holds the backlash datum and the bearings' share
+            assert info["contact_deflection_mean_um"] == pytest.approx(static, rel=0.1)
+            assert info["dte_mean_um"] > 2.0 * info["contact_deflection_mean_um"]
+            assert 1.0 <= info["dynamic_factor"] < 2.0
+        if terminated or truncated:
+            break
+    assert seen

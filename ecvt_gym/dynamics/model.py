@@ -351,6 +351,16 @@ class GearDynamics:
         f_n = t / (self.base_radius_pinion_m * cb)
         return bearings + (np.copysign(b, t) + f_n / self._stiffness_at(ph, t) + e) / cb
 
+    def static_contact_deflection_m(self, torque_nm: float) -> float:
+        """The flanks' static elastic approach along the tooth normal under a constant torque (m): the normal
+        mesh force over the phase-mean stiffness of the loaded flank, signed (< 0 on the coast flank); the
+        mesh's own deflection, without the backlash datum and the bearings' share of the DTE."""
+        t = self._check_torque("torque_nm", torque_nm)
+        if t == 0.0:
+            return 0.0
+        f_n = t / (self.base_radius_pinion_m * math.cos(self.base_helix_angle_rad))
+        return f_n / self.mean_mesh_stiffness_n_per_m(t)
+
     def _check_torque(self, name: str, torque_nm: Any) -> float:
         return check_range(name, torque_nm, -self.max_torque_nm, self.max_torque_nm, unit="N m")
 

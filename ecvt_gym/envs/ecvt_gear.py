@@ -139,7 +139,11 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
     aperiodicity, contact-loss share, Lyapunov exponent (optional), motor loss (kW), driveline loss (kW),
     unmet traction power (kW), ratio jerk (1/s^2), vehicle jerk added by the drivetrain (m/s^3), numerical
     failure.  ``info`` holds each cost under its name in its unit and its signed contribution
-    under ``"reward_" + name``.
+    under ``"reward_" + name``, and the gear window's transmission-error metrics: ``dte_ac_rms_um``,
+    ``dte_ptp_um`` (alternating DTE), ``loaded_te_ac_rms_um`` (its quasi-static floor),
+    ``contact_deflection_mean_um`` (the mesh's own deflection, no backlash datum), ``dynamic_factor``
+    (peak over static mesh force) and the raw DTE coordinate ``dte_mean_um`` / ``dte_min_um`` /
+    ``dte_max_um``.
 
     ## Starting State
 

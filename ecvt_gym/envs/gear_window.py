@@ -126,7 +126,10 @@ class GearWindow:
     """What one gear window gave: the indicators, the carried state, and the trace for the dashboard.
 
     DTE statistics in m over the recorded periods (or over the quasi-static mesh cycle);
-    ``lyapunov_per_period`` is 0 when not computed; ``trace_*`` only when a trace was asked for.
+    ``contact_deflection_mean_m`` the flanks' mean elastic approach along the tooth normal (the mesh's own
+    deflection, no backlash datum, signed: < 0 on the coast flank); ``dynamic_factor`` the peak over the
+    static mesh force (1 in a quasi-static window, NaN without load); ``lyapunov_per_period`` is 0 when not
+    computed; ``trace_*`` only when a trace was asked for.
     """
 
     integrated: bool
@@ -143,6 +146,8 @@ class GearWindow:
     aperiodic: float
     contact_loss_share: float
     lyapunov_per_period: float
+    contact_deflection_mean_m: float = 0.0
+    dynamic_factor: float = math.nan
     steps_per_period: int = 0
     n_periods: int = 0
     poincare_dte_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -171,6 +176,8 @@ def quasi_static_window(
     if failure:
         torque_nm = min(max(torque_nm, -dynamics.max_torque_nm), dynamics.max_torque_nm)
     state = dynamics.static_state(torque_nm)
+    # the static mesh force over the phase-mean stiffness: the flanks' approach (0 without load)
+    deflection = dynamics.static_contact_deflection_m(torque_nm)
     if speed_rpm > 0.0 and torque_nm != 0.0:
         xs = dynamics.quasi_static_dte_m(torque_nm, _QS_PHASES).tolist()
         mean = math.fsum(xs) / len(xs)
@@ -194,6 +201,8 @@ def quasi_static_window(
         aperiodic=0.0,
         contact_loss_share=0.0,
         lyapunov_per_period=0.0,
+        contact_deflection_mean_m=deflection,
+        dynamic_factor=1.0 if torque_nm != 0.0 else math.nan,
         failure_message=message,
     )
 
@@ -368,6 +377,8 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         aperiodic=aper,
         contact_loss_share=res.contact_loss_share,
         lyapunov_per_period=lyap,
+        contact_deflection_mean_m=res.contact_deflection_mean_m,
+        dynamic_factor=res.dynamic_factor,
         steps_per_period=res.steps_per_period,
         n_periods=n_periods,
         poincare_dte_m=pdte,

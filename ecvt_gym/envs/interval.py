@@ -234,6 +234,8 @@ def end_interval(model: IntervalModel, plan: IntervalPlan) -> IntervalOutcome:
         "dte_ptp_um": gear.dte_ptp_m * 1e6,
         "dte_min_um": gear.dte_min_m * 1e6,
         "dte_max_um": gear.dte_max_m * 1e6,
+        "contact_deflection_mean_um": gear.contact_deflection_mean_m * 1e6,
+        "dynamic_factor": gear.dynamic_factor,
         "motion": code_to_label(gear.motion_code),
     }
     info.update(costs)
