@@ -79,8 +79,7 @@ class StretchJob:
             self.speed_bp_rpm,
             self.torque_bp_nm,
             self.trajectory_every,
-            self.lyapunov,
-            self.lyapunov_d0,
+            self.lyapunov_d0 if self.lyapunov else None,  # None: the kernel compiled without the twin
             self.poincare,
             self.trajectory,
             self.trajectory_time_s,
@@ -135,11 +134,11 @@ class StretchJob:
 
 
 # positions of the kernel's arguments (see StretchJob.kernel_arguments), by kind, for the batched call
-_ARRAY_ARGS = (0, 6, 7, 8, 9, 10, 14, 15, 16, 17)
-_FLOAT_ARGS = (1, 2, 13)
+_ARRAY_ARGS = (0, 6, 7, 8, 9, 10, 13, 14, 15, 16)
+_FLOAT_ARGS = (1, 2)
 _INT_ARGS = (3, 4, 5, 11)
-_BOOL_ARGS = (12,)
-_N_ARGS = 18
+_SHARED_ARGS = (12,)  # one value for the whole batch (lyapunov_d0: None or the twin distance)
+_N_ARGS = 17
 
 
 def _array_kind(a: np.ndarray) -> tuple:
@@ -156,7 +155,8 @@ def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
         number of them needs running; default ``len(jobs)``.
 
     Jobs whose arrays differ in kind from the first job's (dtype, dimensions, layout, writability: the
-    batched call needs one type per argument) run one after the other instead.
+    batched call needs one type per argument), or whose Lyapunov setting differs (the batch passes one),
+    run one after the other instead.
     """
     todo = [job for job in jobs if job.status is None]
     if not todo:
@@ -166,9 +166,12 @@ def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
         return
     args = [job.kernel_arguments() for job in todo]
     kinds = [_array_kind(args[0][i]) for i in _ARRAY_ARGS]
+    shared = [args[0][i] for i in _SHARED_ARGS]
     batch, batch_args = [todo[0]], [args[0]]
     for job, a in zip(todo[1:], args[1:], strict=True):
-        if all(_array_kind(a[i]) == kind for i, kind in zip(_ARRAY_ARGS, kinds, strict=True)):
+        if all(_array_kind(a[i]) == kind for i, kind in zip(_ARRAY_ARGS, kinds, strict=True)) and all(
+            a[i] == value for i, value in zip(_SHARED_ARGS, shared, strict=True)
+        ):
             batch.append(job)
             batch_args.append(a)
         else:
@@ -191,8 +194,8 @@ def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
         packed[i] = np.array(columns[i], dtype=np.float64)
     for i in _INT_ARGS:
         packed[i] = np.array(columns[i], dtype=np.int64)
-    for i in _BOOL_ARGS:
-        packed[i] = np.array(columns[i], dtype=np.bool_)
+    for i, value in zip(_SHARED_ARGS, shared, strict=True):
+        packed[i] = value
     status = np.zeros(n, dtype=np.int64)
     announce_compile(integrate_stretches, f"the batched gear kernel for {n} jobs", STRETCH_COMPILE_TIME)
     integrate_stretches(active, *packed, status)

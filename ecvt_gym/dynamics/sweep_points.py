@@ -168,8 +168,7 @@ def run_sweep_points(
             bool(continuation),
             model.table_n_per_m,
             model.ln_torque_grid,
-            bool(lyapunov),
-            LYAPUNOV_D0,
+            LYAPUNOV_D0 if lyapunov else None,  # None: the kernel compiled without the twin
             poincare,
             stats,
             status,

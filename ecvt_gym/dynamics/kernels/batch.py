@@ -43,7 +43,6 @@ def sweep_branches(
     continuation,
     table,
     ln_torque_grid,
-    lyapunov,
     lyapunov_d0,
     out_poincare,
     out_stats,
@@ -72,6 +71,7 @@ def sweep_branches(
     :param n_steps: int64 (n_points,) RK4 steps per mesh period.
     :param n_transient: int64 (n_points,) discarded periods per point.
     :param n_record: recorded periods (all points).
+    :param lyapunov_d0: None, or the Lyapunov twin distance (all points; see :func:`integrate_stretch`).
     :param out_poincare: float64 (n_points, n_record, N_STATE).
     :param out_stats: float64 (n_points, N_STAT).
     :param out_status: int64 (n_points,) kernel status per point (STATUS_NOT_RUN until integrated).
@@ -105,7 +105,6 @@ def sweep_branches(
                 speeds_rpm[point],
                 torques_nm[point],
                 0,
-                lyapunov,
                 lyapunov_d0,
                 out_poincare[point],
                 no_trajectory,
@@ -139,7 +138,6 @@ def integrate_stretches(
     speeds_bp_rpm,
     torques_bp_nm,
     trajectory_every,
-    lyapunov,
     lyapunov_d0,
     out_poincare,
     out_trajectory,
@@ -151,8 +149,9 @@ def integrate_stretches(
     ``integrate_stretch`` on entry ``j`` of every argument, skipped where ``active[j]`` is False.
 
     The array arguments are tuples of arrays (one per stretch, each as for :func:`integrate_stretch`), the
-    scalar ones arrays (float64: ``phase0s``, ``time0s``, ``lyapunov_d0``; int64: ``n_transients``,
-    ``n_records``, ``n_steps``, ``trajectory_every``; bool: ``lyapunov``, ``active``).  Each stretch writes
+    scalar ones arrays (float64: ``phase0s``, ``time0s``; int64: ``n_transients``, ``n_records``,
+    ``n_steps``, ``trajectory_every``; bool: ``active``), but ``lyapunov_d0``: one for all, None or the
+    twin distance (each its own specialisation of ``integrate_stretch``).  Each stretch writes
     only into its own arrays, and ``out_status[j]`` receives its status: the results are those of the
     sequential calls, bit for bit, whatever the number of threads.
     """
@@ -171,8 +170,7 @@ def integrate_stretches(
                 speeds_bp_rpm[j],
                 torques_bp_nm[j],
                 trajectory_every[j],
-                lyapunov[j],
-                lyapunov_d0[j],
+                lyapunov_d0,
                 out_poincare[j],
                 out_trajectory[j],
                 out_trajectory_time[j],

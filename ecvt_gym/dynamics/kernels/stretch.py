@@ -20,11 +20,14 @@ registers and are written out at the end or at a failure.  The contact deflectio
 (both from the force law at the step end) and ``T / r_bp`` are stored per step into a one-period buffer and
 summed once per period (and at a failure): more running sums in the step loop would spill its registers.
 
-**Lyapunov twin.**  With ``lyapunov`` a twin trajectory, seeded at the scaled distance ``d0`` along a fixed
+**Lyapunov twin.**  With a ``lyapunov_d0`` a twin trajectory, seeded at that scaled distance along a fixed
 direction (deterministic), is integrated beside the state through the recorded part, on the same stage
 inputs.  Once per mesh period the distance ``d`` (displacements over ``P_LYAP_LENGTH``, velocities over that
 length times the mesh angular frequency) is taken, ``ln(d / d0)`` summed and the twin pulled back to ``d0``
-along its direction; the largest Lyapunov exponent is the sum over the recorded time.
+along its direction; the largest Lyapunov exponent is the sum over the recorded time.  ``lyapunov_d0=None``
+compiles a specialisation without the twin: every twin branch tests ``lyapunov_d0 is not None`` first, which
+Numba prunes before typing when the argument is None, so the plain integration neither types, inlines nor
+lowers the twin's second RK4 step (about a quarter of the first compilation).
 
 Kernels take plain float64 arrays (layout in :mod:`ecvt_gym.dynamics._layout`), allocate nothing inside
 their step loops and return a status code instead of raising: the front end turns it into an exception.
@@ -268,7 +271,6 @@ def integrate_stretch(
     speed_bp_rpm,
     torque_bp_nm,
     trajectory_every,
-    lyapunov,
     lyapunov_d0,
     out_poincare,
     out_trajectory,
@@ -284,8 +286,10 @@ def integrate_stretch(
     :param n_record: recorded mesh periods.
     :param n_steps: RK4 steps per mesh period.
     :param trajectory_every: > 0: store every k-th step of the recorded part in ``out_trajectory``.
-    :param lyapunov: True: integrate a twin trajectory during the recorded part, renormalised once per period.
-    :param lyapunov_d0: initial and renormalised twin distance (scaled, dimensionless).
+    :param lyapunov_d0: None: no Lyapunov exponent; a float: integrate a twin trajectory during the recorded
+        part at this initial and renormalised distance (scaled, dimensionless), renormalised once per period.
+        Each is its own compiled specialisation: every twin branch starts with ``lyapunov_d0 is not None``
+        (a test on the argument itself, which Numba prunes when it is None; keep it so).
     :param out_poincare: float64 (n_record, N_STATE), state at the end of each recorded period.
     :param out_trajectory: float64 (n_record * n_steps // trajectory_every, N_STATE) or (0, N_STATE).
     :param out_trajectory_time: float64 matching ``out_trajectory`` rows (s).
@@ -374,7 +378,7 @@ def integrate_stretch(
     delta_twin = 0.0
     for period in range(n_total):
         recording = period >= n_transient
-        if recording and lyapunov and period == n_transient:
+        if lyapunov_d0 is not None and recording and period == n_transient:
             vel_scale = _twin_velocity_scale(p, speed_bp_rpm, step_global * inv_span, length_m)
             _seed_twin(twin, state, lyapunov_d0, length_m, vel_scale)
             delta_twin = mesh_deflection_at_phase(twin, phase0 + step_global * h, p)
@@ -417,7 +421,6 @@ def integrate_stretch(
                 period_values,
             )
             stages = period_stage
-        twin_on = recording and lyapunov
         zone_changed = False
         j = 0
         while j < n_steps:
@@ -443,7 +446,7 @@ def integrate_stretch(
                 zone_changed = contact_zone(delta1, b) != zone0 and math.isfinite(delta1)
                 undo = zone_changed or not (math.isfinite(total) and abs(state[S_X]) <= bound)
                 delta1_twin = 0.0
-                if twin_on and not undo:
+                if lyapunov_d0 is not None and recording and not undo:
                     zone0_twin = contact_zone(delta_twin, b)
                     for i in range(N_STATE):
                         twin_start[i] = twin[i]
@@ -461,7 +464,7 @@ def integrate_stretch(
                         state[i] = start[i]
                     break
                 delta_now = delta1
-                if twin_on:
+                if lyapunov_d0 is not None and recording:
                     delta_twin = delta1_twin
                 step_global += 1
                 time += dt
@@ -492,7 +495,7 @@ def integrate_stretch(
                 dt, delta_now = rk4_step_with_events(
                     state, h, stages, o0, phase, fraction, inv_span, p, split_args, rk4_work, start, delta_now
                 )
-            if recording and lyapunov:
+            if lyapunov_d0 is not None and recording:
                 _, delta_twin = rk4_step_with_events(
                     twin, h, stages, o0, phase, fraction, inv_span, p, split_args, rk4_work, start, delta_twin
                 )
@@ -520,7 +523,7 @@ def integrate_stretch(
             r = period - n_transient
             for i in range(N_STATE):
                 out_poincare[r, i] = state[i]
-            if lyapunov:
+            if lyapunov_d0 is not None:
                 vel_scale = _twin_velocity_scale(p, speed_bp_rpm, step_global * inv_span, length_m)
                 d = _lyapunov_distance(state, twin, length_m, vel_scale)
                 if d > 0.0 and math.isfinite(d):
