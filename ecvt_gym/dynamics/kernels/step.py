@@ -76,6 +76,19 @@ def rk4_step_stages(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp):
 
 
 @njit(cache=True, nogil=True)
+def rk4_step_call(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp):
+    """:func:`rk4_step_stages` (same arguments and result) as a call: the step of the event paths.
+
+    The unsplit step loop inlines :func:`rk4_step_stages` (a call there would cost it about half its speed);
+    the event split and the general step, taken once per contact event, call this one compiled copy
+    instead: each inlined copy of the step (four right-hand sides) costs seconds of the first compilation,
+    and inlined at their four call sites they took over a third of it.  Its integer arguments must not be
+    literal constants at a call site (``int(0)``, not ``0``): Numba compiles a copy for each literal value.
+    """
+    return rk4_step_stages(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp)
+
+
+@njit(cache=True, nogil=True)
 def hermite_crossing(g0, g1, m0, m1):
     """Fraction theta in [0, 1] where the cubic Hermite interpolant crosses zero, given a sign change.
 
@@ -140,7 +153,7 @@ def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, spl
     e1 = stage[o2 + STAGE_STE]
     for i in range(N_STATE):
         s[i] = start[i]
-    dt_locked = rk4_step_stages(s, h, stage, o0, p, zone0, k1, k2, k3, k4, tmp)
+    dt_locked = rk4_step_call(s, h, stage, o0, p, zone0, k1, k2, k3, k4, tmp)
     delta1 = mesh_deflection(s, e1, cb, sb)
     zone1 = contact_zone(delta1, b)
     if zone1 == zone0 or not math.isfinite(delta1):
@@ -190,8 +203,8 @@ def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, spl
         )
     for i in range(N_STATE):
         s[i] = start[i]
-    dt_a = rk4_step_stages(s, h_a, split_stage, 0, p, zone0, k1, k2, k3, k4, tmp)
-    dt_b = rk4_step_stages(s, h_b, split_stage, 2 * N_STAGE_VALUES, p, zone_after, k1, k2, k3, k4, tmp)
+    dt_a = rk4_step_call(s, h_a, split_stage, int(0), p, zone0, k1, k2, k3, k4, tmp)  # noqa: UP018 (not literal)
+    dt_b = rk4_step_call(s, h_b, split_stage, 2 * N_STAGE_VALUES, p, zone_after, k1, k2, k3, k4, tmp)
     return dt_a + dt_b, mesh_deflection(s, e1, cb, sb)
 
 
@@ -210,7 +223,7 @@ def rk4_step_with_events(
     zone0 = contact_zone(delta0, b)
     for i in range(N_STATE):
         start[i] = s[i]
-    dt = rk4_step_stages(s, h, stage, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
+    dt = rk4_step_call(s, h, stage, o0, p, int(ZONE_AUTO), k1, k2, k3, k4, tmp)
     delta1 = mesh_deflection(s, stage[o0 + 2 * N_STAGE_VALUES + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
     zone1 = contact_zone(delta1, b)
     if zone1 == zone0 or not math.isfinite(delta1):
