@@ -74,7 +74,7 @@ from .._layout import (
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def mesh_deflection(s, ste_m, cos_beta_b, sin_beta_b):
     """Mesh deflection delta along the tooth normal (m) of state ``s`` with the static transmission error
     ``ste_m`` (m) at its phase.
@@ -103,7 +103,7 @@ def contact_zone(delta, half_backlash):
     return ZONE_APART
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def contact_force(delta, delta_rate, k_drive, k_coast, p, zone_lock):
     """Normal mesh force ``F_n`` (N) and the contact deflection ``f(delta)`` (m) at the mesh deflection
     ``delta`` (m) and its rate ``delta_rate`` (m/s) with both flanks' stiffness (N/m): the force law of the
@@ -136,7 +136,7 @@ def contact_force(delta, delta_rate, k_drive, k_coast, p, zone_lock):
     return k_mesh * f_delta + p[P_C_MESH] * delta_rate * damping_share, f_delta
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
     """d(delta)/dt (m/s) of state ``s`` with the STE rate ``ste_rate_m_s`` (m/s): the projection of
     :func:`mesh_deflection` on the velocities."""
