@@ -22,6 +22,13 @@ inputs are index loads that do not depend on the state, ready before the step's 
 them.
 The zone lock fixes the force law of one zone whatever ``delta`` is: the zone-locked sub-steps of an event
 split (:mod:`.step`) integrate each zone's smooth law up to and past the located contact event.
+
+**Inlining.**  :func:`rhs_stage` is inlined by Numba (``inline="always"``) into the RK4 step: LLVM does
+not inline it, and a call left in the step loop costs it about half its speed.  The small helpers it
+calls (:func:`mesh_force`, :func:`mesh_deflection`, :func:`mesh_deflection_rate`, :func:`contact_force`)
+are plain compiled functions that LLVM inlines (no call of them is left in the optimised stretch
+kernel): inlined by Numba, whose inliner deep-copies a callee's IR once per block at every call site,
+they cost seconds of the first compilation for the same machine code.
 """
 
 from __future__ import annotations
@@ -147,7 +154,7 @@ def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
     )
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def mesh_force(s, stage, o, p, zone_lock):
     """:func:`contact_force` ``(F_n, f(delta))`` of state ``s`` with the stage block at ``stage[o]``."""
     cb = p[P_COS_BETA_B]

@@ -345,7 +345,7 @@ def integrate_stretch(
         return status
     length_m = p[P_LYAP_LENGTH]
     i_traj = 0
-    step_global = 0
+    step_global = int(0)  # noqa: UP018 - not a literal: the calls taking it would compile a copy for 0
     time_record0 = time0
     # the table the off-grid (event split) sub-steps read: the one-row table at a torque constant over the
     # whole stretch (a ramp between +T and -T passes through 0: not constant in |T|), else the full table
