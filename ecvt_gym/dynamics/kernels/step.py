@@ -76,19 +76,6 @@ def rk4_step_stages(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp):
 
 
 @njit(cache=True, nogil=True)
-def rk4_step_call(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp):
-    """:func:`rk4_step_stages` (same arguments and result) as a call: the step of the event paths.
-
-    The unsplit step loop inlines :func:`rk4_step_stages` (a call there would cost it about half its speed);
-    the event split and the general step, taken once per contact event, call this one compiled copy
-    instead: each inlined copy of the step (four right-hand sides) costs seconds of the first compilation,
-    and inlined at their four call sites they took over a third of it.  Its integer arguments must not be
-    literal constants at a call site (``int(0)``, not ``0``): Numba compiles a copy for each literal value.
-    """
-    return rk4_step_stages(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp)
-
-
-@njit(cache=True, nogil=True)
 def hermite_crossing(g0, g1, m0, m1):
     """Fraction theta in [0, 1] where the cubic Hermite interpolant crosses zero, given a sign change.
 
@@ -127,11 +114,26 @@ def hermite_crossing(g0, g1, m0, m1):
     return theta
 
 
-@njit(cache=True, nogil=True)
-def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, split_args, delta0, rk4_work):
-    """Redo a grid step whose contact zone changed as two zone-locked sub-steps split at the located event.
+#: ``first_step`` of :func:`split_event_step`: the trial step on delta's law first, or the locked trial
+SPLIT_FROM_START = 0
+SPLIT_FROM_TRIAL = 1
 
-    :param s: the trial end state (overwritten by the step's end state); ``start``: the step start.
+
+@njit(cache=True, nogil=True)
+def split_event_step(
+    s, start, h, stage, o0, phase, fraction0, dfraction, p, split_args, delta0, rk4_work, first_step
+):
+    """A grid step split at a contact event: its zone-locked trial and, if the zone changed, two zone-locked
+    sub-steps split at the located event.
+
+    The RK4 steps (the trial on delta's law, the trial on the start zone's locked law, the two sub-steps)
+    are taken in one loop from one inlined copy of :func:`rk4_step_stages`: each inlined copy costs
+    seconds of the first compilation, and a call of the step per sub-step cost the impact regime about
+    5 % of its speed.
+
+    :param s: the state (overwritten by the step's end state): the step start with ``first_step`` =
+        ``SPLIT_FROM_START`` (``start`` is then a work array), the undone trial end with
+        ``SPLIT_FROM_TRIAL`` (``start``: the step start).
     :param h: the step (mesh cycles); ``stage[o0]`` on: the grid's three stage blocks of the step.
     :param phase: mesh phase at the step start; ``fraction0``: its stretch fraction; ``dfraction``: the
         step's share of the stretch.
@@ -141,6 +143,9 @@ def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, spl
         work array (``N_SPLIT_BLOCKS`` blocks) of the sub-steps' stage blocks.
     :param delta0: the mesh deflection at the step start (m).
     :param rk4_work: ``(k1, k2, k3, k4, tmp)`` work arrays (N_STATE,).
+    :param first_step: ``SPLIT_FROM_START``: take the trial step on delta's law (``ZONE_AUTO``) first, a
+        step whose zone does not change is the step; ``SPLIT_FROM_TRIAL``: that trial was taken and its
+        zone changed.  Pass it as ``int(...)``: a literal would compile a copy per value.
     :return: the time increment (s) and the mesh deflection at the step end.
     """
     split_table, split_grid, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
@@ -151,83 +156,102 @@ def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, spl
     zone0 = contact_zone(delta0, b)
     o2 = o0 + 2 * N_STAGE_VALUES
     e1 = stage[o2 + STAGE_STE]
-    for i in range(N_STATE):
-        s[i] = start[i]
-    dt_locked = rk4_step_call(s, h, stage, o0, p, zone0, k1, k2, k3, k4, tmp)
-    delta1 = mesh_deflection(s, e1, cb, sb)
-    zone1 = contact_zone(delta1, b)
-    if zone1 == zone0 or not math.isfinite(delta1):
-        return dt_locked, delta1
-    # boundary crossed first, and the zone on its far side
-    if zone0 == ZONE_DRIVE:
-        level = b
-    elif zone0 == ZONE_BACK:
-        level = -b
-    else:
-        level = b if zone1 == ZONE_DRIVE else -b
-    if zone0 == ZONE_APART or b == 0.0:
-        zone_after = zone1
-    else:
-        zone_after = ZONE_APART
-    # Hermite data: delta and d(delta)/d(phase) at both ends (k1 holds the start derivative per cycle; the
-    # STE rate per cycle is de/dt x dt/dphase)
-    rate0 = mesh_deflection(k1, stage[o0 + STAGE_STE_RATE] * stage[o0 + STAGE_DT_DPHASE], cb, sb)
-    dt_dphase1 = stage[o2 + STAGE_DT_DPHASE]
-    # written out: dt/dphase multiplies each term here, so the projection helper would round differently
-    rate1 = (
-        (s[S_V_X] + s[S_V_Z_P] - s[S_V_Z_G]) * cb * dt_dphase1
-        + (s[S_V_Y_P] - s[S_V_Y_G]) * sb * dt_dphase1
-        - stage[o2 + STAGE_STE_RATE] * dt_dphase1
-    )
-    theta = hermite_crossing(delta0 - level, delta1 - level, rate0 * h, rate1 * h)
-    h_a = theta * h
-    h_b = h - h_a
-    # stage blocks: start and end from the grid, the inner three on the fly
-    for i in range(N_STAGE_VALUES):
-        split_stage[i] = stage[o0 + i]
-        split_stage[4 * N_STAGE_VALUES + i] = stage[o2 + i]
-    inner_phases = (phase + 0.5 * h_a, phase + h_a, phase + h_a + 0.5 * h_b)
-    inner_fractions = (theta * 0.5, theta, theta + 0.5 * (1.0 - theta))
-    for q in range(3):
-        stage_block_at(
-            split_stage,
-            (q + 1) * N_STAGE_VALUES,
-            inner_phases[q],
-            fraction0 + inner_fractions[q] * dfraction,
-            p,
-            split_table,
-            split_grid,
-            speed_bp_rpm,
-            torque_bp_nm,
-            period_values,
+    zone_after = zone0
+    h_a = h
+    h_b = 0.0
+    dt_split = 0.0
+    # kinds: 0 the trial on delta's law, 1 the trial locked on the start zone, 2 and 3 the sub-steps
+    for kind in range(first_step, 4):
+        if kind == 0:
+            for i in range(N_STATE):
+                start[i] = s[i]
+            zone, h_k, blocks, o_k = ZONE_AUTO, h, stage, o0
+        elif kind == 1:
+            for i in range(N_STATE):
+                s[i] = start[i]
+            zone, h_k, blocks, o_k = zone0, h, stage, o0
+        elif kind == 2:
+            for i in range(N_STATE):
+                s[i] = start[i]
+            zone, h_k, blocks, o_k = zone0, h_a, split_stage, 0
+        else:
+            zone, h_k, blocks, o_k = zone_after, h_b, split_stage, 2 * N_STAGE_VALUES
+        dt_k = rk4_step_stages(s, h_k, blocks, o_k, p, zone, k1, k2, k3, k4, tmp)
+        if kind >= 2:
+            dt_split += dt_k
+            continue
+        delta1 = mesh_deflection(s, e1, cb, sb)
+        zone1 = contact_zone(delta1, b)
+        if zone1 == zone0 or not math.isfinite(delta1):
+            return dt_k, delta1
+        if kind == 0:
+            continue
+        # boundary crossed first, and the zone on its far side
+        if zone0 == ZONE_DRIVE:
+            level = b
+        elif zone0 == ZONE_BACK:
+            level = -b
+        else:
+            level = b if zone1 == ZONE_DRIVE else -b
+        if zone0 == ZONE_APART or b == 0.0:
+            zone_after = zone1
+        else:
+            zone_after = ZONE_APART
+        # Hermite data: delta and d(delta)/d(phase) at both ends (k1 holds the start derivative per cycle;
+        # the STE rate per cycle is de/dt x dt/dphase)
+        rate0 = mesh_deflection(k1, stage[o0 + STAGE_STE_RATE] * stage[o0 + STAGE_DT_DPHASE], cb, sb)
+        dt_dphase1 = stage[o2 + STAGE_DT_DPHASE]
+        # written out: dt/dphase multiplies each term here, so the projection helper would round differently
+        rate1 = (
+            (s[S_V_X] + s[S_V_Z_P] - s[S_V_Z_G]) * cb * dt_dphase1
+            + (s[S_V_Y_P] - s[S_V_Y_G]) * sb * dt_dphase1
+            - stage[o2 + STAGE_STE_RATE] * dt_dphase1
         )
-    for i in range(N_STATE):
-        s[i] = start[i]
-    dt_a = rk4_step_call(s, h_a, split_stage, int(0), p, zone0, k1, k2, k3, k4, tmp)  # noqa: UP018 (not literal)
-    dt_b = rk4_step_call(s, h_b, split_stage, 2 * N_STAGE_VALUES, p, zone_after, k1, k2, k3, k4, tmp)
-    return dt_a + dt_b, mesh_deflection(s, e1, cb, sb)
+        theta = hermite_crossing(delta0 - level, delta1 - level, rate0 * h, rate1 * h)
+        h_a = theta * h
+        h_b = h - h_a
+        # stage blocks: start and end from the grid, the inner three on the fly
+        for i in range(N_STAGE_VALUES):
+            split_stage[i] = stage[o0 + i]
+            split_stage[4 * N_STAGE_VALUES + i] = stage[o2 + i]
+        inner_phases = (phase + 0.5 * h_a, phase + h_a, phase + h_a + 0.5 * h_b)
+        inner_fractions = (theta * 0.5, theta, theta + 0.5 * (1.0 - theta))
+        for q in range(3):
+            stage_block_at(
+                split_stage,
+                (q + 1) * N_STAGE_VALUES,
+                inner_phases[q],
+                fraction0 + inner_fractions[q] * dfraction,
+                p,
+                split_table,
+                split_grid,
+                speed_bp_rpm,
+                torque_bp_nm,
+                period_values,
+            )
+    return dt_split, mesh_deflection(s, e1, cb, sb)
 
 
-# a call, not inlined: inlined at its two call sites (state and Lyapunov twin) it lengthened the first
-# compilation by several seconds for no measured speed
 @njit(cache=True, nogil=True)
 def rk4_step_with_events(
     s, h, stage, o0, phase, fraction0, dfraction, p, split_args, rk4_work, start, delta0
 ):
-    """RK4 step split at a contact event, on the grid's stage inputs (from ``stage[o0]``): the trial step by
-    :func:`rk4_step_stages`; a step whose contact zone changed is redone by :func:`split_event_step` (same
+    """RK4 step split at a contact event, on the grid's stage inputs (from ``stage[o0]``): the trial step on
+    delta's law, and a step whose contact zone changed redone as :func:`split_event_step` does (same
     arguments).  ``delta0`` is the deflection at the step start, ``start`` a work array (N_STATE,).
     Returns the time increment (s) and the end deflection."""
-    k1, k2, k3, k4, tmp = rk4_work
-    b = p[P_HALF_BACKLASH]
-    zone0 = contact_zone(delta0, b)
-    for i in range(N_STATE):
-        start[i] = s[i]
-    dt = rk4_step_call(s, h, stage, o0, p, int(ZONE_AUTO), k1, k2, k3, k4, tmp)
-    delta1 = mesh_deflection(s, stage[o0 + 2 * N_STAGE_VALUES + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
-    zone1 = contact_zone(delta1, b)
-    if zone1 == zone0 or not math.isfinite(delta1):
-        return dt, delta1
     return split_event_step(
-        s, start, h, stage, o0, phase, fraction0, dfraction, p, split_args, delta0, rk4_work
+        s,
+        start,
+        h,
+        stage,
+        o0,
+        phase,
+        fraction0,
+        dfraction,
+        p,
+        split_args,
+        delta0,
+        rk4_work,
+        int(SPLIT_FROM_START),
     )

@@ -113,7 +113,7 @@ from .stages import (
     tabulate_ste_grid,
     tabulate_stiffness_grid,
 )
-from .step import rk4_step_stages, rk4_step_with_events, split_event_step
+from .step import SPLIT_FROM_TRIAL, rk4_step_stages, rk4_step_with_events, split_event_step
 
 
 @njit(cache=True, nogil=True)
@@ -489,7 +489,19 @@ def integrate_stretch(
                 # the undone trial step left the zone (``start`` still holds the step start): split it
                 # (what rk4_step_with_events would do after repeating the same trial step)
                 dt, delta_now = split_event_step(
-                    state, start, h, stages, o0, phase, fraction, inv_span, p, split_args, delta_now, rk4_work
+                    state,
+                    start,
+                    h,
+                    stages,
+                    o0,
+                    phase,
+                    fraction,
+                    inv_span,
+                    p,
+                    split_args,
+                    delta_now,
+                    rk4_work,
+                    int(SPLIT_FROM_TRIAL),
                 )
             else:
                 dt, delta_now = rk4_step_with_events(
