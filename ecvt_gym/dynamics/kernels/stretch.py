@@ -191,7 +191,7 @@ def _store_mesh_step(mesh_steps, j, delta, state, stages, o_end, p):
     no more values live (a period's sums are formed after it by :func:`_add_mesh_period`)."""
     delta_rate = mesh_deflection_rate(state, stages[o_end + STAGE_STE_RATE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
     force, deflection = contact_force(
-        delta, delta_rate, stages[o_end + STAGE_K_DRIVE], stages[o_end + STAGE_K_COAST], p, ZONE_AUTO
+        delta, delta_rate, stages[o_end + STAGE_K_DRIVE], stages[o_end + STAGE_K_COAST], p, int(ZONE_AUTO)
     )
     mesh_steps[0, j] = deflection
     mesh_steps[1, j] = force
@@ -424,6 +424,8 @@ def integrate_stretch(
         zone_changed = False
         j = 0
         while j < n_steps:
+            # (int(ZONE_AUTO): the constant, not a literal type, so that the force law's calls, which LLVM
+            # inlines and folds on it, are compiled once for every zone lock, not also for the literal)
             # unsplit steps: this loop makes no call (a call in the loop would cost the step loop about
             # half its speed: every float live across it is spilled); a step whose contact zone changes
             # is left, undone, to the general step below
@@ -436,7 +438,7 @@ def integrate_stretch(
                 zone0 = contact_zone(delta_now, b)
                 for i in range(N_STATE):
                     start[i] = state[i]
-                dt = rk4_step_stages(state, h, stages, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
+                dt = rk4_step_stages(state, h, stages, o0, p, int(ZONE_AUTO), k1, k2, k3, k4, tmp)
                 delta1 = mesh_deflection(
                     state, stages[o0 + 2 * N_STAGE_VALUES + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B]
                 )
@@ -450,7 +452,7 @@ def integrate_stretch(
                     zone0_twin = contact_zone(delta_twin, b)
                     for i in range(N_STATE):
                         twin_start[i] = twin[i]
-                    rk4_step_stages(twin, h, stages, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
+                    rk4_step_stages(twin, h, stages, o0, p, int(ZONE_AUTO), k1, k2, k3, k4, tmp)
                     delta1_twin = mesh_deflection(
                         twin, stages[o0 + 2 * N_STAGE_VALUES + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B]
                     )
