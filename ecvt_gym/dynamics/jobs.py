@@ -23,8 +23,13 @@ from .results import MESH_STAT_NAMES, IntegrationError, StretchResult, reduce_st
 
 __all__ = ["StretchJob", "run_jobs"]
 
-#: what the first compilation of a stretch kernel takes, as measured (benchmarks/bench_startup.py)
-STRETCH_COMPILE_TIME = "about 45 s"
+#: what the first compilation of the stretch kernel takes, as measured (benchmarks/bench_startup.py: the
+#: first integrated env step on an empty cache, 25 s of CPU in all on the shared 2-core machine, 18 s of
+#: it after this notice)
+STRETCH_COMPILE_TIME = "about 20 s"
+#: the parallel drivers compile the prange loop and the stretch kernel (with the Lyapunov twin for a
+#: Lyapunov sweep): the figure measured before the stretch kernel's compile was cut, not re-measured
+PARALLEL_COMPILE_TIME = "about 45 s"
 
 
 @dataclass(eq=False)
@@ -197,7 +202,7 @@ def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
     for i, value in zip(_SHARED_ARGS, shared, strict=True):
         packed[i] = value
     status = np.zeros(n, dtype=np.int64)
-    announce_compile(integrate_stretches, f"the batched gear kernel for {n} jobs", STRETCH_COMPILE_TIME)
+    announce_compile(integrate_stretches, f"the batched gear kernel for {n} jobs", PARALLEL_COMPILE_TIME)
     integrate_stretches(active, *packed, status)
     codes = status.tolist()
     for slot, job in zip(slots, batch, strict=True):

@@ -18,7 +18,7 @@ import numpy as np
 from .._validation import check_finite, check_finite_array, check_int_range
 from ._compile_notice import announce_compile
 from ._layout import N_PARAM, N_STAT, N_STATE, STATUS_NOT_RUN, STATUS_OK
-from .jobs import STRETCH_COMPILE_TIME
+from .jobs import PARALLEL_COMPILE_TIME
 from .kernels import sweep_branches
 from .results import reduce_stats
 
@@ -149,7 +149,7 @@ def run_sweep_points(
         col_end = np.ascontiguousarray(bounds[k + 1])
         if not np.any(col_end > col_start):
             continue
-        announce_compile(sweep_branches, "the parallel sweep kernel", STRETCH_COMPILE_TIME)
+        announce_compile(sweep_branches, "the parallel sweep kernel", PARALLEL_COMPILE_TIME)
         sweep_branches(
             branch_points,
             col_start,

@@ -27,7 +27,7 @@ length times the mesh angular frequency) is taken, ``ln(d / d0)`` summed and the
 along its direction; the largest Lyapunov exponent is the sum over the recorded time.  ``lyapunov_d0=None``
 compiles a specialisation without the twin: every twin branch tests ``lyapunov_d0 is not None`` first, which
 Numba prunes before typing when the argument is None, so the plain integration neither types, inlines nor
-lowers the twin's second RK4 step (about a quarter of the first compilation).
+lowers the twin's second RK4 step (7 s of the 41 s first compilation, as measured).
 
 Kernels take plain float64 arrays (layout in :mod:`ecvt_gym.dynamics._layout`), allocate nothing inside
 their step loops and return a status code instead of raising: the front end turns it into an exception.
