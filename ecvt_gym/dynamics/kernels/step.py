@@ -119,7 +119,8 @@ SPLIT_FROM_START = 0
 SPLIT_FROM_TRIAL = 1
 
 
-@njit(cache=True, nogil=True)
+# error_model="numpy" as integrate_stretch (a division by zero gives inf or nan, reported by the status)
+@njit(cache=True, nogil=True, error_model="numpy")
 def split_event_step(
     s, start, h, stage, o0, phase, fraction0, dfraction, p, split_args, delta0, rk4_work, first_step
 ):
