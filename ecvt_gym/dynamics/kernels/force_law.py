@@ -39,6 +39,13 @@ inputs are index loads that do not depend on the state, ready before the step's 
 them.
 The zone lock fixes the force law of one zone whatever ``delta`` is: the zone-locked sub-steps of an event
 split (:mod:`.step`) integrate each zone's smooth law up to and past the located contact event.
+
+**Inlining.**  :func:`rhs_stage` is inlined by Numba (``inline="always"``) into the RK4 step: LLVM does
+not inline it, and a call left in the step loop costs it about half its speed.  The small helpers it
+calls (:func:`mesh_force`, :func:`mesh_deflection`, :func:`mesh_deflection_rate`, :func:`contact_force`)
+are plain compiled functions that LLVM inlines (no call of them is left in the optimised stretch
+kernel): inlined by Numba, whose inliner deep-copies a callee's IR once per block at every call site,
+they cost seconds of the first compilation for the same machine code.
 """
 
 from __future__ import annotations
@@ -99,7 +106,7 @@ from .._layout import (
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def mesh_deflection(s, ste_m, cos_beta_b, sin_beta_b):
     """Mesh deflection delta along the tooth normal (m) of state ``s`` with the static transmission error
     ``ste_m`` (m) at its phase.
@@ -154,7 +161,7 @@ def contact_zone(delta, half_backlash):
     return ZONE_APART
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     """Normal mesh force ``F_n`` (N) and the contact deflection ``f(delta)`` (m) at the mesh deflection
     ``delta`` (m) and its rate ``delta_rate`` (m/s) with both flanks' stiffness (N/m) and the half backlash
@@ -193,7 +200,7 @@ def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     return k_mesh * f_delta + p[P_C_MESH] * approach_rate * damping_share, f_delta
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
     """d(delta)/dt (m/s) of state ``s`` with the STE rate ``ste_rate_m_s`` (m/s): the projection of
     :func:`mesh_deflection` on the velocities."""
@@ -204,7 +211,7 @@ def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
     )
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def mesh_force(s, stage, o, p, zone_lock):
     """:func:`contact_force` ``(F_n, f(delta))`` of state ``s`` with the stage block at ``stage[o]``."""
     cb = p[P_COS_BETA_B]

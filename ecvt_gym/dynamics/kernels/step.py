@@ -160,11 +160,27 @@ def event_crossing(s_end, ds_start, delta0, delta1, zone0, zone1, stage, o0, h, 
     return theta, zone_after
 
 
-@njit(cache=True, nogil=True)
-def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, split_args, delta0, rk4_work):
-    """Redo a grid step whose contact zone changed as two zone-locked sub-steps split at the located event.
+#: ``first_step`` of :func:`split_event_step`: the trial step on delta's law first, or the locked trial
+SPLIT_FROM_START = 0
+SPLIT_FROM_TRIAL = 1
 
-    :param s: the trial end state (overwritten by the step's end state); ``start``: the step start.
+
+# error_model="numpy" as integrate_stretch (a division by zero gives inf or nan, reported by the status)
+@njit(cache=True, nogil=True, error_model="numpy")
+def split_event_step(
+    s, start, h, stage, o0, phase, fraction0, dfraction, p, split_args, delta0, rk4_work, first_step
+):
+    """A grid step split at a contact event: its zone-locked trial and, if the zone changed, two zone-locked
+    sub-steps split at the located event.
+
+    The RK4 steps (the trial on delta's law, the trial on the start zone's locked law, the two sub-steps)
+    are taken in one loop from one inlined copy of :func:`rk4_step_stages`: each inlined copy costs
+    seconds of the first compilation, and a call of the step per sub-step cost the impact regime about
+    5 % of its speed.
+
+    :param s: the state (overwritten by the step's end state): the step start with ``first_step`` =
+        ``SPLIT_FROM_START`` (``start`` is then a work array), the undone trial end with
+        ``SPLIT_FROM_TRIAL`` (``start``: the step start).
     :param h: the step (mesh cycles); ``stage[o0]`` on: the grid's three stage blocks of the step.
     :param phase: mesh phase at the step start; ``fraction0``: its stretch fraction; ``dfraction``: the
         step's share of the stretch.
@@ -175,6 +191,9 @@ def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, spl
         blocks.
     :param delta0: the mesh deflection at the step start (m).
     :param rk4_work: ``(k1, k2, k3, k4, tmp)`` work arrays (N_STATE,).
+    :param first_step: ``SPLIT_FROM_START``: take the trial step on delta's law (``ZONE_AUTO``) first, a
+        step whose zone does not change is the step; ``SPLIT_FROM_TRIAL``: that trial was taken and its
+        zone changed.  Pass it as ``int(...)``: a literal would compile a copy per value.
     :return: the time increment (s) and the mesh deflection at the step end.
     """
     split_table, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
@@ -182,67 +201,86 @@ def split_event_step(s, start, h, stage, o0, phase, fraction0, dfraction, p, spl
     cb = p[P_COS_BETA_B]
     sb = p[P_SIN_BETA_B]
     o2 = o0 + 2 * N_STAGE_VALUES
-    b0 = stage[o0 + STAGE_HALF_BACKLASH]
+    zone0 = contact_zone(delta0, stage[o0 + STAGE_HALF_BACKLASH])
     b1 = stage[o2 + STAGE_HALF_BACKLASH]
-    zone0 = contact_zone(delta0, b0)
     e1 = stage[o2 + STAGE_STE]
-    for i in range(N_STATE):
-        s[i] = start[i]
-    dt_locked = rk4_step_stages(s, h, stage, o0, p, zone0, k1, k2, k3, k4, tmp)
-    delta1 = mesh_deflection(s, e1, cb, sb)
-    zone1 = contact_zone(delta1, b1)
-    if zone1 == zone0 or not math.isfinite(delta1):
-        return dt_locked, delta1
-    theta, zone_after = event_crossing(s, k1, delta0, delta1, zone0, zone1, stage, o0, h, p)
-    h_a = theta * h
-    h_b = h - h_a
-    # stage blocks: start and end from the grid, the inner three on the fly
-    for i in range(N_STAGE_VALUES):
-        split_stage[i] = stage[o0 + i]
-        split_stage[4 * N_STAGE_VALUES + i] = stage[o2 + i]
-    inner_phases = (phase + 0.5 * h_a, phase + h_a, phase + h_a + 0.5 * h_b)
-    inner_fractions = (theta * 0.5, theta, theta + 0.5 * (1.0 - theta))
-    for q in range(3):
-        stage_block_at(
-            split_stage,
-            (q + 1) * N_STAGE_VALUES,
-            inner_phases[q],
-            fraction0 + inner_fractions[q] * dfraction,
-            p,
-            split_table,
-            split_grid,
-            excitation,
-            speed_bp_rpm,
-            torque_bp_nm,
-            period_values,
-        )
-    for i in range(N_STATE):
-        s[i] = start[i]
-    dt_a = rk4_step_stages(s, h_a, split_stage, 0, p, zone0, k1, k2, k3, k4, tmp)
-    dt_b = rk4_step_stages(s, h_b, split_stage, 2 * N_STAGE_VALUES, p, zone_after, k1, k2, k3, k4, tmp)
-    return dt_a + dt_b, mesh_deflection(s, e1, cb, sb)
+    zone_after = zone0
+    h_a = h
+    h_b = 0.0
+    dt_split = 0.0
+    # kinds: 0 the trial on delta's law, 1 the trial locked on the start zone, 2 and 3 the sub-steps
+    for kind in range(first_step, 4):
+        if kind == 0:
+            for i in range(N_STATE):
+                start[i] = s[i]
+            zone, h_k, blocks, o_k = ZONE_AUTO, h, stage, o0
+        elif kind == 1:
+            for i in range(N_STATE):
+                s[i] = start[i]
+            zone, h_k, blocks, o_k = zone0, h, stage, o0
+        elif kind == 2:
+            for i in range(N_STATE):
+                s[i] = start[i]
+            zone, h_k, blocks, o_k = zone0, h_a, split_stage, 0
+        else:
+            zone, h_k, blocks, o_k = zone_after, h_b, split_stage, 2 * N_STAGE_VALUES
+        dt_k = rk4_step_stages(s, h_k, blocks, o_k, p, zone, k1, k2, k3, k4, tmp)
+        if kind >= 2:
+            dt_split += dt_k
+            continue
+        delta1 = mesh_deflection(s, e1, cb, sb)
+        zone1 = contact_zone(delta1, b1)
+        if zone1 == zone0 or not math.isfinite(delta1):
+            return dt_k, delta1
+        if kind == 0:
+            continue
+        # k1 holds the derivative per cycle at the step start
+        theta, zone_after = event_crossing(s, k1, delta0, delta1, zone0, zone1, stage, o0, h, p)
+        h_a = theta * h
+        h_b = h - h_a
+        # stage blocks: start and end from the grid, the inner three on the fly
+        for i in range(N_STAGE_VALUES):
+            split_stage[i] = stage[o0 + i]
+            split_stage[4 * N_STAGE_VALUES + i] = stage[o2 + i]
+        inner_phases = (phase + 0.5 * h_a, phase + h_a, phase + h_a + 0.5 * h_b)
+        inner_fractions = (theta * 0.5, theta, theta + 0.5 * (1.0 - theta))
+        for q in range(3):
+            stage_block_at(
+                split_stage,
+                (q + 1) * N_STAGE_VALUES,
+                inner_phases[q],
+                fraction0 + inner_fractions[q] * dfraction,
+                p,
+                split_table,
+                split_grid,
+                excitation,
+                speed_bp_rpm,
+                torque_bp_nm,
+                period_values,
+            )
+    return dt_split, mesh_deflection(s, e1, cb, sb)
 
 
-# a call, not inlined: inlined at its two call sites (state and Lyapunov twin) it lengthened the first
-# compilation by several seconds for no measured speed
 @njit(cache=True, nogil=True)
 def rk4_step_with_events(
     s, h, stage, o0, phase, fraction0, dfraction, p, split_args, rk4_work, start, delta0
 ):
-    """RK4 step split at a contact event, on the grid's stage inputs (from ``stage[o0]``): the trial step by
-    :func:`rk4_step_stages`; a step whose contact zone changed is redone by :func:`split_event_step` (same
+    """RK4 step split at a contact event, on the grid's stage inputs (from ``stage[o0]``): the trial step on
+    delta's law, and a step whose contact zone changed redone as :func:`split_event_step` does (same
     arguments).  ``delta0`` is the deflection at the step start, ``start`` a work array (N_STATE,).
     Returns the time increment (s) and the end deflection."""
-    k1, k2, k3, k4, tmp = rk4_work
-    o2 = o0 + 2 * N_STAGE_VALUES
-    zone0 = contact_zone(delta0, stage[o0 + STAGE_HALF_BACKLASH])
-    for i in range(N_STATE):
-        start[i] = s[i]
-    dt = rk4_step_stages(s, h, stage, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
-    delta1 = mesh_deflection(s, stage[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
-    zone1 = contact_zone(delta1, stage[o2 + STAGE_HALF_BACKLASH])
-    if zone1 == zone0 or not math.isfinite(delta1):
-        return dt, delta1
     return split_event_step(
-        s, start, h, stage, o0, phase, fraction0, dfraction, p, split_args, delta0, rk4_work
+        s,
+        start,
+        h,
+        stage,
+        o0,
+        phase,
+        fraction0,
+        dfraction,
+        p,
+        split_args,
+        delta0,
+        rk4_work,
+        int(SPLIT_FROM_START),
     )

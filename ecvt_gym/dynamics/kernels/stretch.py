@@ -20,11 +20,14 @@ registers and are written out at the end or at a failure.  The contact deflectio
 (both from the force law at the step end) and ``T / r_bp`` are stored per step into a one-period buffer and
 summed once per period (and at a failure): more running sums in the step loop would spill its registers.
 
-**Lyapunov twin.**  With ``lyapunov`` a twin trajectory, seeded at the scaled distance ``d0`` along a fixed
+**Lyapunov twin.**  With a ``lyapunov_d0`` a twin trajectory, seeded at that scaled distance along a fixed
 direction (deterministic), is integrated beside the state through the recorded part, on the same stage
 inputs.  Once per mesh period the distance ``d`` (displacements over ``P_LYAP_LENGTH``, velocities over that
 length times the mesh angular frequency) is taken, ``ln(d / d0)`` summed and the twin pulled back to ``d0``
-along its direction; the largest Lyapunov exponent is the sum over the recorded time.
+along its direction; the largest Lyapunov exponent is the sum over the recorded time.  ``lyapunov_d0=None``
+compiles a specialisation without the twin: every twin branch tests ``lyapunov_d0 is not None`` first, which
+Numba prunes before typing when the argument is None, so the plain integration neither types, inlines nor
+lowers the twin's second RK4 step (7 s of the 41 s first compilation, as measured).
 
 Kernels take plain float64 arrays (layout in :mod:`ecvt_gym.dynamics._layout`), allocate nothing inside
 their step loops and return a status code instead of raising: the front end turns it into an exception.
@@ -112,7 +115,7 @@ from .stages import (
     tabulate_ste_grid,
     tabulate_stiffness_grid,
 )
-from .step import rk4_step_stages, rk4_step_with_events, split_event_step
+from .step import SPLIT_FROM_TRIAL, rk4_step_stages, rk4_step_with_events, split_event_step
 
 
 @njit(cache=True, nogil=True)
@@ -197,7 +200,7 @@ def _store_mesh_step(mesh_steps, j, delta, state, stages, o_end, p):
         stages[o_end + STAGE_HALF_BACKLASH],
         stages[o_end + STAGE_HALF_BACKLASH_RATE],
         p,
-        ZONE_AUTO,
+        int(ZONE_AUTO),
     )
     mesh_steps[0, j] = deflection
     mesh_steps[1, j] = force
@@ -263,7 +266,10 @@ def _write_stats(out_stats, dte_shift, sums):
     out_stats[ST_N_SAMPLES] = n_samples
 
 
-@njit(cache=True, nogil=True)
+# error_model="numpy": a division by zero gives inf or nan (the kernel reports a non-finite state by its
+# status) instead of raising; without the exception path of every division the first compilation is
+# about 5 s shorter, the results are the same bit for bit
+@njit(cache=True, nogil=True, error_model="numpy")
 def integrate_stretch(
     state,
     phase0,
@@ -278,7 +284,6 @@ def integrate_stretch(
     speed_bp_rpm,
     torque_bp_nm,
     trajectory_every,
-    lyapunov,
     lyapunov_d0,
     out_poincare,
     out_trajectory,
@@ -298,8 +303,10 @@ def integrate_stretch(
     :param excitation: float64 (N_EXC_ROWS, n) the teeth-driven excitation (:func:`.force_law.excitation_at`;
         not read with the sinusoidal STE, ``p[P_EXCITATION_CYCLES] = 0``).
     :param trajectory_every: > 0: store every k-th step of the recorded part in ``out_trajectory``.
-    :param lyapunov: True: integrate a twin trajectory during the recorded part, renormalised once per period.
-    :param lyapunov_d0: initial and renormalised twin distance (scaled, dimensionless).
+    :param lyapunov_d0: None: no Lyapunov exponent; a float: integrate a twin trajectory during the recorded
+        part at this initial and renormalised distance (scaled, dimensionless), renormalised once per period.
+        Each is its own compiled specialisation: every twin branch starts with ``lyapunov_d0 is not None``
+        (a test on the argument itself, which Numba prunes when it is None; keep it so).
     :param out_poincare: float64 (n_record, N_STATE), state at the end of each recorded period.
     :param out_trajectory: float64 (n_record * n_steps // trajectory_every, N_STATE) or (0, N_STATE).
     :param out_trajectory_time: float64 matching ``out_trajectory`` rows (s).
@@ -355,7 +362,7 @@ def integrate_stretch(
         return status
     length_m = p[P_LYAP_LENGTH]
     i_traj = 0
-    step_global = 0
+    step_global = int(0)  # noqa: UP018 - not a literal: the calls taking it would compile a copy for 0
     time_record0 = time0
     # the table the off-grid (event split) sub-steps read: the one-row table at a torque constant over the
     # whole stretch (a ramp between +T and -T passes through 0: not constant in |T|), else the full table
@@ -388,7 +395,7 @@ def integrate_stretch(
     delta_twin = 0.0
     for period in range(n_total):
         recording = period >= n_transient
-        if recording and lyapunov and period == n_transient:
+        if lyapunov_d0 is not None and recording and period == n_transient:
             vel_scale = _twin_velocity_scale(p, speed_bp_rpm, step_global * inv_span, length_m)
             _seed_twin(twin, state, lyapunov_d0, length_m, vel_scale)
             delta_twin, _ = mesh_deflection_at_phase(twin, phase0 + step_global * h, p, excitation)
@@ -433,10 +440,11 @@ def integrate_stretch(
                 period_values,
             )
             stages = period_stage
-        twin_on = recording and lyapunov
         zone_changed = False
         j = 0
         while j < n_steps:
+            # (int(ZONE_AUTO): the constant, not a literal type, so that the force law's calls, which LLVM
+            # inlines and folds on it, are compiled once for every zone lock, not also for the literal)
             # unsplit steps: this loop makes no call (a call in the loop would cost the step loop about
             # half its speed: every float live across it is spilled); a step whose contact zone changes
             # is left, undone, to the general step below
@@ -449,7 +457,7 @@ def integrate_stretch(
                 zone0 = contact_zone(delta_now, b_now)
                 for i in range(N_STATE):
                     start[i] = state[i]
-                dt = rk4_step_stages(state, h, stages, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
+                dt = rk4_step_stages(state, h, stages, o0, p, int(ZONE_AUTO), k1, k2, k3, k4, tmp)
                 o2 = o0 + 2 * N_STAGE_VALUES
                 delta1 = mesh_deflection(state, stages[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
                 b1 = stages[o2 + STAGE_HALF_BACKLASH]
@@ -459,11 +467,11 @@ def integrate_stretch(
                 zone_changed = contact_zone(delta1, b1) != zone0 and math.isfinite(delta1)
                 undo = zone_changed or not (math.isfinite(total) and abs(state[S_X]) <= bound)
                 delta1_twin = 0.0
-                if twin_on and not undo:
+                if lyapunov_d0 is not None and recording and not undo:
                     zone0_twin = contact_zone(delta_twin, b_now)
                     for i in range(N_STATE):
                         twin_start[i] = twin[i]
-                    rk4_step_stages(twin, h, stages, o0, p, ZONE_AUTO, k1, k2, k3, k4, tmp)
+                    rk4_step_stages(twin, h, stages, o0, p, int(ZONE_AUTO), k1, k2, k3, k4, tmp)
                     delta1_twin = mesh_deflection(
                         twin, stages[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B]
                     )
@@ -478,7 +486,7 @@ def integrate_stretch(
                     break
                 delta_now = delta1
                 b_now = b1
-                if twin_on:
+                if lyapunov_d0 is not None and recording:
                     delta_twin = delta1_twin
                 step_global += 1
                 time += dt
@@ -503,13 +511,25 @@ def integrate_stretch(
                 # the undone trial step left the zone (``start`` still holds the step start): split it
                 # (what rk4_step_with_events would do after repeating the same trial step)
                 dt, delta_now = split_event_step(
-                    state, start, h, stages, o0, phase, fraction, inv_span, p, split_args, delta_now, rk4_work
+                    state,
+                    start,
+                    h,
+                    stages,
+                    o0,
+                    phase,
+                    fraction,
+                    inv_span,
+                    p,
+                    split_args,
+                    delta_now,
+                    rk4_work,
+                    int(SPLIT_FROM_TRIAL),
                 )
             else:
                 dt, delta_now = rk4_step_with_events(
                     state, h, stages, o0, phase, fraction, inv_span, p, split_args, rk4_work, start, delta_now
                 )
-            if recording and lyapunov:
+            if lyapunov_d0 is not None and recording:
                 _, delta_twin = rk4_step_with_events(
                     twin, h, stages, o0, phase, fraction, inv_span, p, split_args, rk4_work, start, delta_twin
                 )
@@ -538,7 +558,7 @@ def integrate_stretch(
             r = period - n_transient
             for i in range(N_STATE):
                 out_poincare[r, i] = state[i]
-            if lyapunov:
+            if lyapunov_d0 is not None:
                 vel_scale = _twin_velocity_scale(p, speed_bp_rpm, step_global * inv_span, length_m)
                 d = _lyapunov_distance(state, twin, length_m, vel_scale)
                 if d > 0.0 and math.isfinite(d):
