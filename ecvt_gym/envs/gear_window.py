@@ -128,7 +128,8 @@ class GearWindow:
     DTE statistics in m over the recorded periods (or over the quasi-static mesh cycle);
     ``contact_deflection_mean_m`` the flanks' mean elastic approach along the tooth normal (the mesh's own
     deflection, no backlash datum, signed: < 0 on the coast flank); ``dynamic_factor`` the peak over the
-    static mesh force (1 in a quasi-static window, NaN without load); ``lyapunov_per_period`` is 0 when not
+    static mesh force (1 in a quasi-static window; 0 where the static force is 0 and the factor undefined: a
+    finite number for the info dict); ``lyapunov_per_period`` is 0 when not
     computed; ``trace_*`` only when a trace was asked for.
     """
 
@@ -147,7 +148,7 @@ class GearWindow:
     contact_loss_share: float
     lyapunov_per_period: float
     contact_deflection_mean_m: float = 0.0
-    dynamic_factor: float = math.nan
+    dynamic_factor: float = 0.0
     steps_per_period: int = 0
     n_periods: int = 0
     poincare_dte_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -202,7 +203,7 @@ def quasi_static_window(
         contact_loss_share=0.0,
         lyapunov_per_period=0.0,
         contact_deflection_mean_m=deflection,
-        dynamic_factor=1.0 if torque_nm != 0.0 else math.nan,
+        dynamic_factor=1.0 if torque_nm != 0.0 else 0.0,
         failure_message=message,
     )
 
@@ -378,7 +379,7 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         contact_loss_share=res.contact_loss_share,
         lyapunov_per_period=lyap,
         contact_deflection_mean_m=res.contact_deflection_mean_m,
-        dynamic_factor=res.dynamic_factor,
+        dynamic_factor=res.dynamic_factor if math.isfinite(res.dynamic_factor) else 0.0,
         steps_per_period=res.steps_per_period,
         n_periods=n_periods,
         poincare_dte_m=pdte,
