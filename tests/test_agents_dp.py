@@ -51,11 +51,17 @@ def test_dp_equals_brute_force_when_no_gear_state_carries() -> None:
 def test_dp_is_at_least_the_rule_on_a_short_integrated_segment() -> None:
     from ecvt_gym_agents.baselines import EfficiencyOptimalPolicy
 
-    env = ECVTGearEnv(cycle="udds", segment_s=12, action_type="ratio", n_transient=4, n_record=8)
+    # the rule restricted to the DP's grid, on a variator without lag that reaches any node in one interval:
+    # every command sequence of the rule is a path the DP searches, so the DP cannot lose (a DP on 11
+    # nodes can lose to the rule's finer grid when the gear costs are small, as with the teeth-driven mesh)
+    env = ECVTGearEnv(
+        cycle="udds", segment_s=12, action_type="ratio", n_transient=4, n_record=8,
+        variator={"ratio_time_constant_s": 0.0, "max_ratio_rate_per_s": 2.0},
+    )  # fmt: skip
     res = dp_schedule(env, n_ratios=11, seed=0, options={"start_s": 190})
     dp_return = replay_schedule(env, res, seed=0, options={"start_s": 190})["return"]
     obs, _ = env.reset(seed=0, options={"start_s": 190, "ratio": res.start_ratio})
-    rule, total = EfficiencyOptimalPolicy(env=env), 0.0
+    rule, total = EfficiencyOptimalPolicy(env=env, n_candidates=11), 0.0
     while True:
         obs, reward, term, trunc, _ = env.step(rule.predict(obs)[0])
         total += reward
