@@ -45,18 +45,22 @@ def _rss_mb() -> float:
 
 def _episode_kwargs(rng: np.random.Generator) -> dict:
     """Keywords of one randomised environment (every value inside its documented range)."""
+    excitation = str(rng.choice(["teeth", "sinusoid"]))
+    dynamics = {
+        "pinion_bearing_radial_stiffness_n_per_m": float(10 ** rng.uniform(8.0, 9.5)),
+        "gear_bearing_radial_stiffness_n_per_m": float(10 ** rng.uniform(8.0, 9.5)),
+        "mesh_damping_ratio": float(rng.uniform(0.02, 0.12)),
+        "half_backlash_m": float(rng.uniform(5e-6, 60e-6)),
+    }
+    if excitation == "sinusoid":  # the imposed STE acts only there
+        dynamics["ste_amplitude_m"] = float(rng.uniform(0.0, 8e-6))
     return {
         "cycle": str(rng.choice(CYCLES)),
         "segment_s": int(rng.integers(20, 200)),
         "action_type": str(rng.choice(["normalized", "ratio"])),
         "vehicle": {"mass_kg": float(rng.uniform(1100.0, 3500.0))},
-        "dynamics": {
-            "pinion_bearing_radial_stiffness_n_per_m": float(10 ** rng.uniform(8.0, 9.5)),
-            "gear_bearing_radial_stiffness_n_per_m": float(10 ** rng.uniform(8.0, 9.5)),
-            "mesh_damping_ratio": float(rng.uniform(0.02, 0.12)),
-            "half_backlash_m": float(rng.uniform(5e-6, 60e-6)),
-            "ste_amplitude_m": float(rng.uniform(0.0, 8e-6)),
-        },
+        "excitation": excitation,
+        "dynamics": dynamics,
         "reward_weights": {
             "dte_excess_rms_um": float(rng.uniform(0.1, 2.0)),
             "motor_loss_kw": float(rng.uniform(0.5, 2.0)),

@@ -126,6 +126,10 @@ def test_env_takes_the_teeth_excitation():
         assert np.isfinite(reward)
     with pytest.raises(ValueError, match="micro_geometry acts only"):
         gym.make("ECVTGear-v0", excitation="sinusoid", micro_geometry=g.MeshMicroGeometry())
+    with pytest.raises(ValueError, match="dynamics.ste_amplitude_m acts only with excitation='sinusoid'"):
+        gym.make("ECVTGear-v0", dynamics={"ste_amplitude_m": 8e-6})
+    sinus = gym.make("ECVTGear-v0", excitation="sinusoid", dynamics={"ste_amplitude_m": 8e-6})
+    assert sinus.unwrapped.dynamics.params.ste_amplitude_m == 8e-6
     with pytest.raises(ValueError, match="mesh_stiffness needs excitation='sinusoid'"):
         gym.make("ECVTGear-v0", mesh_stiffness=3e8)
     plain = gym.make("ECVTGear-v0", micro_geometry=g.MeshMicroGeometry())

@@ -209,6 +209,15 @@ def build_dynamics(
 
     excitation = check_choice("excitation", excitation, ("sinusoid", "teeth"))
     pair = _build(HelicalGearPair, gear, "gear")
+    params = _build(DynamicParameters, dynamics, "dynamics")
+    if excitation == "teeth":
+        defaults = DynamicParameters()
+        for name in ("ste_amplitude_m", "ste_phase_rad"):
+            if getattr(params, name) != getattr(defaults, name):
+                raise ValueError(
+                    f"dynamics.{name} acts only with excitation='sinusoid' (with excitation='teeth' the "
+                    "micro-geometry sets the transmission error)"
+                )
     stiffness = None
     if mesh_stiffness is not None:
         if excitation == "teeth":
@@ -229,11 +238,7 @@ def build_dynamics(
         stiffness = LoadedContact(pair, micro_geometry)
     elif micro_geometry is not None:
         raise ValueError("micro_geometry acts only with excitation='teeth'")
-    return GearDynamics(
-        gear=pair,
-        params=_build(DynamicParameters, dynamics, "dynamics"),
-        stiffness=stiffness,
-    )
+    return GearDynamics(gear=pair, params=params, stiffness=stiffness)
 
 
 def observation_scales(drivetrain: Any, dynamics: Any, max_ratio_rate_per_s: float) -> ObservationScales:
