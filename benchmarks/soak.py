@@ -186,8 +186,8 @@ def render(result: dict) -> str:
         f"{info['cpu']}, {info['logical_cpus']} logical CPUs, commit `{info['commit']}`.",
         "",
         "Random policies over every cycle with randomised vehicle mass, bearing stiffness, mesh damping, "
-        "backlash, mesh excitation (the teeth, or the imposed sinusoid with a random STE), reward weights and "
-        "action convention (benchmarks/soak.py).",
+        "backlash, mesh excitation (the teeth, or the imposed sinusoid with a random STE), reward weights "
+        "and action convention (benchmarks/soak.py).",
         "",
         "| what | result |",
         "|---|---|",
