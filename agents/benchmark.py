@@ -32,7 +32,7 @@ from ecvt_gym.envs import ECVTGearEnv
 from .baselines import EfficiencyOptimalPolicy, FixedRatioPolicy, LookaheadPolicy, RandomPolicy, RatioPolicy
 from .dp import DPResult, dp_schedule, replay_schedule
 
-__all__ = ["JerkAwarePolicy", "EVAL_RANDOMIZATION", "TERM_GROUPS", "evaluate_cycle", "main"]
+__all__ = ["JerkAwarePolicy", "EVAL_RANDOMIZATION", "TERM_GROUPS", "evaluate_cycle", "main", "rollout_infos"]
 
 #: gear-parameter spreads of the evaluation draws (relative half-widths, ``ECVTGearEnv(gear_randomization=)``)
 EVAL_RANDOMIZATION = {"bearing_stiffness": 0.1, "damping": 0.2, "backlash": 0.1}
@@ -89,6 +89,22 @@ class JerkAwarePolicy(RatioPolicy):
         return self._action_for_ratio(self._pick(grid, costs, maximise=False))
 
 
+def rollout_infos(
+    env: ECVTGearEnv, policy: RatioPolicy, seed: int, options: dict | None = None
+) -> list[dict[str, Any]]:
+    """The step infos of one episode of ``policy`` from ``env.reset(seed=seed, options=options)``."""
+    obs, _ = env.reset(seed=seed, options=options)
+    policy.bind(env)
+    policy.reset()
+    infos = []
+    while True:
+        action, _ = policy.predict(obs)
+        obs, _, term, trunc, info = env.step(action)
+        infos.append(info)
+        if term or trunc:
+            return infos
+
+
 def _episode(
     env: ECVTGearEnv, policy: RatioPolicy | None, seed: int, dp: DPResult | None
 ) -> dict[str, float]:
@@ -96,16 +112,7 @@ def _episode(
     if dp is not None:
         infos = replay_schedule(env, dp, seed=seed)["infos"]
     else:
-        obs, _ = env.reset(seed=seed)
-        policy.bind(env)
-        policy.reset()
-        infos = []
-        while True:
-            action, _ = policy.predict(obs)
-            obs, _, term, trunc, info = env.step(action)
-            infos.append(info)
-            if term or trunc:
-                break
+        infos = rollout_infos(env, policy, seed)
     out = {"return": float(sum(sum(v for k, v in i.items() if k.startswith("reward_")) for i in infos))}
     for group, terms in TERM_GROUPS.items():
         out[group] = float(sum(i[f"reward_{k}"] for i in infos for k in terms))

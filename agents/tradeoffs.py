@@ -36,7 +36,7 @@ from ecvt_gym.envs import ECVTGearEnv
 from ecvt_gym.envs.reward import RewardWeights
 
 from .baselines import EfficiencyOptimalPolicy, LookaheadPolicy, RatioPolicy
-from .benchmark import TERM_GROUPS, JerkAwarePolicy
+from .benchmark import TERM_GROUPS, JerkAwarePolicy, rollout_infos
 from .dp import DPResult, dp_schedule, normalised_score, replay_schedule
 
 __all__ = [
@@ -129,16 +129,7 @@ def episode_summary(infos: Sequence[dict[str, Any]], dt_s: float = 1.0) -> dict[
 
 def _rollout(env: ECVTGearEnv, policy: RatioPolicy, seed: int, options: dict) -> dict[str, float]:
     """One episode of ``policy``; its :func:`episode_summary`."""
-    obs, _ = env.reset(seed=seed, options=options)
-    policy.bind(env)
-    policy.reset()
-    infos = []
-    while True:
-        action, _ = policy.predict(obs)
-        obs, _, term, trunc, info = env.step(action)
-        infos.append(info)
-        if term or trunc:
-            return episode_summary(infos, float(env.demand.dt_s))
+    return episode_summary(rollout_infos(env, policy, seed, options), float(env.demand.dt_s))
 
 
 def _dp(

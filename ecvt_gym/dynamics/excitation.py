@@ -75,6 +75,23 @@ class MeshExcitation:
             return float(e), float(b)
         return e, b
 
+    def stiffness_at(self, phase: Any, torque_nm: float) -> Any:
+        """The loaded flank's mesh stiffness (the coast flank's for torque < 0) at mesh phase(s) (N/m): the
+        table row at |T| by the kernels' torque coordinate, then periodic-linear in phase (the coast flank
+        read at the mirrored phase, as the kernels do); a float for a float, an array for an array."""
+        from ..gear._mesh_stiffness_kernel import torque_coordinate
+
+        flanks = self.flank_table_n_per_m
+        n = flanks.shape[1] // 2
+        coast = torque_nm < 0.0
+        table = flanks[:, n:] if coast else flanks[:, :n]
+        i0, ft = torque_coordinate(self.ln_torque_grid, abs(float(torque_nm)))
+        row = table[0] if table.shape[0] == 1 else (1.0 - ft) * table[i0] + ft * table[i0 + 1]
+        p = np.asarray(phase, dtype=np.float64)
+        x = np.mod(-p if coast else p, 1.0) * n
+        value = np.interp(x, np.arange(n + 1, dtype=np.float64), np.append(row, row[0]))
+        return float(value) if value.ndim == 0 else value
+
     @cached_property
     def _closed_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Column numbers 0..n and the STE and backlash-widening rows closed periodically (column n = 0)."""

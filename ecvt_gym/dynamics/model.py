@@ -138,7 +138,6 @@ class GearDynamics:
         self.table_n_per_m = self.excitation.drive_table_n_per_m
         self.ln_torque_grid = self.excitation.ln_torque_grid
         self._row_means = self.table_n_per_m.mean(axis=1)
-        self._phase_columns = np.arange(self.table_n_per_m.shape[1] + 1, dtype=np.float64)
         self._k_min = float(self.excitation.flank_table_n_per_m.min())
         self.base_radius_pinion_m = check_range("base_radius_pinion_m", geo.base_radius_pinion_m, 0.0, 10.0)
         self.base_radius_gear_m = check_range("base_radius_gear_m", geo.base_radius_gear_m, 0.0, 10.0)
@@ -349,7 +348,7 @@ class GearDynamics:
         if t == 0.0:
             return bearings + e / cb
         f_n = t / (self.base_radius_pinion_m * cb)
-        return bearings + (np.copysign(b, t) + f_n / self._stiffness_at(ph, t) + e) / cb
+        return bearings + (np.copysign(b, t) + f_n / self.excitation.stiffness_at(ph, t) + e) / cb
 
     def static_contact_deflection_m(self, torque_nm: float) -> float:
         """The flanks' static elastic approach along the tooth normal under a constant torque (m): the normal
@@ -378,27 +377,10 @@ class GearDynamics:
             e = 0.0
         else:
             ph = check_finite("phase", phase)
-            k = self._stiffness_at(ph, t)
+            k = self.excitation.stiffness_at(ph, t)
             e, b = self.excitation.ste_and_half_backlash_m(ph, self.params)
             return self._static_coordinates(t, k, e, b)
         return self._static_coordinates(t, k, e)
-
-    def _stiffness_at(self, phase: Any, torque_nm: float) -> Any:
-        """The loaded flank's stiffness (the coast flank's for torque < 0) at mesh phase(s) (N/m): the table
-        row at |T| by the kernels' torque coordinate, then periodic-linear in phase (the coast flank read at
-        the mirrored phase, as the kernels do)."""
-        from ..gear._mesh_stiffness_kernel import torque_coordinate
-
-        flanks = self.excitation.flank_table_n_per_m
-        n = flanks.shape[1] // 2
-        coast = torque_nm < 0.0
-        table = flanks[:, n:] if coast else flanks[:, :n]
-        i0, ft = torque_coordinate(self.ln_torque_grid, abs(float(torque_nm)))
-        row = table[0] if table.shape[0] == 1 else (1.0 - ft) * table[i0] + ft * table[i0 + 1]
-        p = np.asarray(phase, dtype=np.float64)
-        x = np.mod(-p if coast else p, 1.0) * n
-        value = np.interp(x, self._phase_columns, np.append(row, row[0]))
-        return float(value) if value.ndim == 0 else value
 
     # ----- integration ------------------------------------------------------------------------------------
     def steps_for_speed(self, speed_rpm: float) -> int:

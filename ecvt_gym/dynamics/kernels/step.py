@@ -160,6 +160,37 @@ def event_crossing(s_end, ds_start, delta0, delta1, zone0, zone1, stage, o0, h, 
     return theta, zone_after
 
 
+@njit(cache=True, nogil=True)
+def split_stage_blocks(stage, o0, phase, theta, h_a, h_b, fraction0, dfraction, p, split_args):
+    """The ``N_SPLIT_BLOCKS`` stage blocks of a step split at ``theta`` into sub-steps ``h_a``, ``h_b``, into
+    ``split_args``' work array: the step's start and end blocks from the grid (``stage[o0]`` on), the inner
+    three (the sub-steps' middles and the event) formed on the fly by :func:`.stages.stage_block_at`.
+
+    :param fraction0: the stretch fraction at the step start; ``dfraction``: the step's share (0 and 0 at a
+        constant speed and torque).
+    """
+    split_table, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
+    for i in range(N_STAGE_VALUES):
+        split_stage[i] = stage[o0 + i]
+        split_stage[4 * N_STAGE_VALUES + i] = stage[o0 + 2 * N_STAGE_VALUES + i]
+    inner_phases = (phase + 0.5 * h_a, phase + h_a, phase + h_a + 0.5 * h_b)
+    inner_fractions = (theta * 0.5, theta, theta + 0.5 * (1.0 - theta))
+    for q in range(3):
+        stage_block_at(
+            split_stage,
+            (q + 1) * N_STAGE_VALUES,
+            inner_phases[q],
+            fraction0 + inner_fractions[q] * dfraction,
+            p,
+            split_table,
+            split_grid,
+            excitation,
+            speed_bp_rpm,
+            torque_bp_nm,
+            period_values,
+        )
+
+
 #: ``first_step`` of :func:`split_event_step`: the trial step on delta's law first, or the locked trial
 SPLIT_FROM_START = 0
 SPLIT_FROM_TRIAL = 1
@@ -196,7 +227,7 @@ def split_event_step(
         zone changed.  Pass it as ``int(...)``: a literal would compile a copy per value.
     :return: the time increment (s) and the mesh deflection at the step end.
     """
-    split_table, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
+    split_stage = split_args[6]
     k1, k2, k3, k4, tmp = rk4_work
     cb = p[P_COS_BETA_B]
     sb = p[P_SIN_BETA_B]
@@ -238,26 +269,7 @@ def split_event_step(
         theta, zone_after = event_crossing(s, k1, delta0, delta1, zone0, zone1, stage, o0, h, p)
         h_a = theta * h
         h_b = h - h_a
-        # stage blocks: start and end from the grid, the inner three on the fly
-        for i in range(N_STAGE_VALUES):
-            split_stage[i] = stage[o0 + i]
-            split_stage[4 * N_STAGE_VALUES + i] = stage[o2 + i]
-        inner_phases = (phase + 0.5 * h_a, phase + h_a, phase + h_a + 0.5 * h_b)
-        inner_fractions = (theta * 0.5, theta, theta + 0.5 * (1.0 - theta))
-        for q in range(3):
-            stage_block_at(
-                split_stage,
-                (q + 1) * N_STAGE_VALUES,
-                inner_phases[q],
-                fraction0 + inner_fractions[q] * dfraction,
-                p,
-                split_table,
-                split_grid,
-                excitation,
-                speed_bp_rpm,
-                torque_bp_nm,
-                period_values,
-            )
+        split_stage_blocks(stage, o0, phase, theta, h_a, h_b, fraction0, dfraction, p, split_args)
     return dt_split, mesh_deflection(s, e1, cb, sb)
 
 

@@ -88,13 +88,12 @@ from .force_law import contact_zone, mesh_deflection, rhs_stage
 from .stages import (
     blend_torque_row,
     set_period_values,
-    stage_block_at,
     stage_constants,
     stage_inputs_constant,
     tabulate_ste_grid,
     tabulate_stiffness_grid,
 )
-from .step import event_crossing
+from .step import event_crossing, split_stage_blocks
 
 
 @njit(cache=True, nogil=True)
@@ -254,7 +253,7 @@ def tangent_event_step(s, phi, start, phi_start, h, stage, o0, phase, p, split_a
     :param out_event: float64 (3,) work: on return ``[trace integral, ln|det S|, 1.0 if split]``.
     :return: the mesh deflection at the step end.
     """
-    split_table, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
+    split_stage = split_args[6]
     cb = p[P_COS_BETA_B]
     sb = p[P_SIN_BETA_B]
     o2 = o0 + 2 * N_STAGE_VALUES
@@ -277,24 +276,7 @@ def tangent_event_step(s, phi, start, phi_start, h, stage, o0, phase, p, split_a
     theta, zone_after = event_crossing(s, k1, delta0, delta1, zone0, zone1, stage, o0, h, p)
     h_a = theta * h
     h_b = h - h_a
-    for i in range(N_STAGE_VALUES):
-        split_stage[i] = stage[o0 + i]
-        split_stage[4 * N_STAGE_VALUES + i] = stage[o2 + i]
-    inner_phases = (phase + 0.5 * h_a, phase + h_a, phase + h_a + 0.5 * h_b)
-    for q in range(3):
-        stage_block_at(
-            split_stage,
-            (q + 1) * N_STAGE_VALUES,
-            inner_phases[q],
-            0.0,
-            p,
-            split_table,
-            split_grid,
-            excitation,
-            speed_bp_rpm,
-            torque_bp_nm,
-            period_values,
-        )
+    split_stage_blocks(stage, o0, phase, theta, h_a, h_b, 0.0, 0.0, p, split_args)
     for i in range(N_STATE):
         s[i] = start[i]
         for c in range(N_STATE):
