@@ -106,7 +106,7 @@ from .._layout import (
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def mesh_deflection(s, ste_m, cos_beta_b, sin_beta_b):
     """Mesh deflection delta along the tooth normal (m) of state ``s`` with the static transmission error
     ``ste_m`` (m) at its phase.
@@ -117,7 +117,7 @@ def mesh_deflection(s, ste_m, cos_beta_b, sin_beta_b):
     return (s[S_X] + s[S_Z_P] - s[S_Z_G]) * cos_beta_b + (s[S_Y_P] - s[S_Y_G]) * sin_beta_b - ste_m
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def excitation_at(phase, p, excitation):
     """The excitation at mesh ``phase`` (cycles): ``(e, de/dphase, b, db/dphase)`` in m and m per cycle.
 
@@ -142,7 +142,7 @@ def excitation_at(phase, p, excitation):
     )
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def mesh_deflection_at_phase(s, phase, p, excitation):
     """Mesh deflection delta (m) of state ``s`` at mesh ``phase`` (cycles) and the half backlash b (m) there,
     the STE and b from :func:`excitation_at`."""
@@ -150,7 +150,7 @@ def mesh_deflection_at_phase(s, phase, p, excitation):
     return mesh_deflection(s, e, p[P_COS_BETA_B], p[P_SIN_BETA_B]), b
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def contact_zone(delta, half_backlash):
     """Contact zone of a mesh deflection: ``ZONE_DRIVE`` (delta > b), ``ZONE_BACK`` (delta < -b), else
     ``ZONE_APART``."""
@@ -161,7 +161,7 @@ def contact_zone(delta, half_backlash):
     return ZONE_APART
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     """Normal mesh force ``F_n`` (N) and the contact deflection ``f(delta)`` (m) at the mesh deflection
     ``delta`` (m) and its rate ``delta_rate`` (m/s) with both flanks' stiffness (N/m) and the half backlash
@@ -200,7 +200,7 @@ def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     return k_mesh * f_delta + p[P_C_MESH] * approach_rate * damping_share, f_delta
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
     """d(delta)/dt (m/s) of state ``s`` with the STE rate ``ste_rate_m_s`` (m/s): the projection of
     :func:`mesh_deflection` on the velocities."""
@@ -211,7 +211,7 @@ def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
     )
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def mesh_force(s, stage, o, p, zone_lock):
     """:func:`contact_force` ``(F_n, f(delta))`` of state ``s`` with the stage block at ``stage[o]``."""
     cb = p[P_COS_BETA_B]
@@ -230,7 +230,7 @@ def mesh_force(s, stage, o, p, zone_lock):
     )
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def rhs_stage(s, stage, o, p, zone_lock, ds):
     """Right-hand side d(state)/d(phase) (per mesh cycle) into ``ds``, every phase- and ramp-dependent input
     read from the stage block at ``stage[o]`` (``STAGE_*`` layout).

@@ -118,7 +118,7 @@ from .stages import (
 from .step import SPLIT_FROM_TRIAL, rk4_step_stages, rk4_step_with_events, split_event_step
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _state_status(s, bound):
     total = 0.0
     for i in range(N_STATE):
@@ -130,7 +130,7 @@ def _state_status(s, bound):
     return STATUS_OK
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lyapunov_distance(s, twin, length_m, velocity_m_s):
     d2 = 0.0
     for i in range(N_DOF):
@@ -142,7 +142,7 @@ def _lyapunov_distance(s, twin, length_m, velocity_m_s):
     return math.sqrt(d2)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _twin_velocity_scale(p, speed_bp_rpm, fraction, length_m):
     """Velocity scale of the Lyapunov distance (m/s): the length scale times the mesh angular frequency at
     stretch ``fraction``."""
@@ -150,7 +150,7 @@ def _twin_velocity_scale(p, speed_bp_rpm, fraction, length_m):
     return length_m * TWO_PI * f_mesh
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _seed_twin(twin, state, lyapunov_d0, length_m, velocity_m_s):
     """Twin of ``state`` at scaled distance ``lyapunov_d0`` along the fixed direction (1, ..., 1) / sqrt(n).
 
@@ -163,7 +163,7 @@ def _seed_twin(twin, state, lyapunov_d0, length_m, velocity_m_s):
         twin[i] = state[i] + w * velocity_m_s
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _record_step(sums, x, delta, half_backlash, dte_shift):
     """The running statistics ``sums`` = (dte_sum, dte_sqsum, dte_min, dte_max, n_separated, n_back,
     n_samples) after one recorded step with the DTE ``x`` (m, finite: min and max are branch-free) and the
@@ -185,7 +185,7 @@ def _record_step(sums, x, delta, half_backlash, dte_shift):
     )
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _store_mesh_step(mesh_steps, j, delta, state, stages, o_end, p):
     """Column ``j`` of ``mesh_steps`` (3, n_steps): the contact deflection f(delta) (m), the normal mesh force
     F_n (N) and T / r_bp (N) at the end of a recorded step, from the force law with the step end's stage
@@ -207,7 +207,7 @@ def _store_mesh_step(mesh_steps, j, delta, state, stages, o_end, p):
     mesh_steps[2, j] = stages[o_end + STAGE_FORCE_X]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _add_mesh_period(out_stats, mesh_steps, n, inv_cos_beta_b):
     """Add the first ``n`` columns of ``mesh_steps`` (see :func:`_store_mesh_step`) to the mesh statistics
     of ``out_stats``: sums and extremes of the contact deflection and the mesh force, the sum of the static
@@ -241,7 +241,7 @@ def _add_mesh_period(out_stats, mesh_steps, n, inv_cos_beta_b):
     out_stats[ST_STATIC_FORCE_SUM] += force_x_sum * inv_cos_beta_b
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _store_sample(out_trajectory, out_trajectory_time, i_traj, state, time, k_rec, trajectory_every):
     """Store ``state`` and ``time`` as trajectory row ``i_traj`` when ``k_rec`` (the recorded step's number
     from 1) is a multiple of ``trajectory_every`` > 0 and a row is left; returns the next row."""
@@ -253,7 +253,7 @@ def _store_sample(out_trajectory, out_trajectory_time, i_traj, state, time, k_re
     return i_traj
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _write_stats(out_stats, dte_shift, sums):
     dte_sum, dte_sqsum, dte_min, dte_max, n_separated, n_back, n_samples = sums
     out_stats[ST_DTE_SHIFT] = dte_shift
