@@ -5,15 +5,15 @@ consecutive stage blocks (start, middle, end phase; ``STAGE_*`` layout, see :mod
 beside the state by Simpson's rule on dt/dphase.  The zone lock is an argument: the unsplit step passes the
 compile-time constant ``ZONE_AUTO``, so its code has no branch on it.
 
-**The event split.**  The backlash force law is not smooth at ``|delta| = b``, and RK4 across the kink loses
-its order.  A step whose contact zone changed (:func:`rk4_step_with_events`) is redone by
-:func:`split_event_step`: first on the start zone's locked force law (its smooth extension past the
-boundary), so that the cubic Hermite interpolant of delta over the step is accurate up to the crossing; if
-that trajectory does not leave the zone after all, it is the step.  Otherwise the crossing is located on the
-interpolant (:func:`hermite_crossing`, safeguarded Newton; the boundary ``+/- b`` moves with the phase when
-the teeth drive the excitation) and the step is taken as two RK4 sub-steps, each
-with its own zone's force law locked.  Their stage inputs at the step's ends are the grid's; the three inner
-points (the sub-steps' middles and the event) are formed on the fly (:func:`.stages.stage_block_at`).
+**The event split.** The backlash force law is not smooth at ``|delta| = b``, and RK4 across the kink loses
+its order. A step whose contact zone changed is redone by :func:`split_event_step` (from the step start, or
+from the undone trial step of the unsplit loop): first on the start zone's locked force law (its smooth
+extension past the boundary), so that the cubic Hermite interpolant of delta over the step is accurate up to
+the crossing; if that trajectory does not leave the zone after all, it is the step. Otherwise the crossing is
+located on the interpolant (:func:`hermite_crossing`, safeguarded Newton; the boundary ``+/- b`` moves with
+the phase when the teeth drive the excitation) and the step is taken as two RK4 sub-steps, each with its own
+zone's force law locked. Their stage inputs at the step's ends are the grid's; the three inner points (the
+sub-steps' middles and the event) are formed on the fly (:func:`.stages.stage_block_at`).
 """
 
 from __future__ import annotations
@@ -271,28 +271,3 @@ def split_event_step(
         h_b = h - h_a
         split_stage_blocks(stage, o0, phase, theta, h_a, h_b, fraction0, dfraction, p, split_args)
     return dt_split, mesh_deflection(s, e1, cb, sb)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def rk4_step_with_events(
-    s, h, stage, o0, phase, fraction0, dfraction, p, split_args, rk4_work, start, delta0
-):
-    """RK4 step split at a contact event, on the grid's stage inputs (from ``stage[o0]``): the trial step on
-    delta's law, and a step whose contact zone changed redone as :func:`split_event_step` does (same
-    arguments).  ``delta0`` is the deflection at the step start, ``start`` a work array (N_STATE,).
-    Returns the time increment (s) and the end deflection."""
-    return split_event_step(
-        s,
-        start,
-        h,
-        stage,
-        o0,
-        phase,
-        fraction0,
-        dfraction,
-        p,
-        split_args,
-        delta0,
-        rk4_work,
-        int(SPLIT_FROM_START),
-    )

@@ -115,7 +115,7 @@ from .stages import (
     tabulate_ste_grid,
     tabulate_stiffness_grid,
 )
-from .step import SPLIT_FROM_TRIAL, rk4_step_stages, rk4_step_with_events, split_event_step
+from .step import SPLIT_FROM_START, SPLIT_FROM_TRIAL, rk4_step_stages, split_event_step
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -507,11 +507,27 @@ def integrate_stretch(
                 o0 = 0
             else:
                 o0 = 2 * j * N_STAGE_VALUES
-            if zone_changed:
-                # the undone trial step left the zone (``start`` still holds the step start): split it
-                # (what rk4_step_with_events would do after repeating the same trial step)
-                dt, delta_now = split_event_step(
-                    state,
+            # the undone trial step left the zone (``start`` still holds the step start): split it from the
+            # trial; else (a non-finite or diverged trial) the step from its start, which reports the status
+            first_step = SPLIT_FROM_TRIAL if zone_changed else SPLIT_FROM_START
+            dt, delta_now = split_event_step(
+                state,
+                start,
+                h,
+                stages,
+                o0,
+                phase,
+                fraction,
+                inv_span,
+                p,
+                split_args,
+                delta_now,
+                rk4_work,
+                first_step,
+            )
+            if lyapunov_d0 is not None and recording:
+                _, delta_twin = split_event_step(
+                    twin,
                     start,
                     h,
                     stages,
@@ -521,17 +537,9 @@ def integrate_stretch(
                     inv_span,
                     p,
                     split_args,
-                    delta_now,
+                    delta_twin,
                     rk4_work,
-                    int(SPLIT_FROM_TRIAL),
-                )
-            else:
-                dt, delta_now = rk4_step_with_events(
-                    state, h, stages, o0, phase, fraction, inv_span, p, split_args, rk4_work, start, delta_now
-                )
-            if lyapunov_d0 is not None and recording:
-                _, delta_twin = rk4_step_with_events(
-                    twin, h, stages, o0, phase, fraction, inv_span, p, split_args, rk4_work, start, delta_twin
+                    int(SPLIT_FROM_START),
                 )
             b_now = stages[o0 + 2 * N_STAGE_VALUES + STAGE_HALF_BACKLASH]
             step_global += 1
