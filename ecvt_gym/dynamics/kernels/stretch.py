@@ -330,12 +330,18 @@ def integrate_stretch(
     twin = np.empty(N_STATE)
     twin_start = np.empty(N_STATE)
     row_table = np.empty((1, table.shape[1]))
-    row_grid = np.zeros(1)
+    row_grid = np.empty(1)
     grid_ste = np.empty((4, 2 * n_steps + 1))
     grid_k = np.empty((2, 2 * n_steps))
     mesh_steps = np.empty((3, n_steps))
-    period_values = np.zeros(N_PERIOD_VALUES)
-    stage_work = np.zeros(stage_work_length(n_steps))
+    period_values = np.empty(N_PERIOD_VALUES)
+    stage_work = np.empty(stage_work_length(n_steps))
+    # zeroed by loops: np.zeros would be one more compiled function on the first call
+    row_grid[0] = 0.0
+    for i in range(N_PERIOD_VALUES):
+        period_values[i] = 0.0
+    for i in range(stage_work.shape[0]):
+        stage_work[i] = 0.0
     for i in range(N_STAT):
         out_stats[i] = 0.0
     out_stats[ST_DTE_MIN] = np.inf
