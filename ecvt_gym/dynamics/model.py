@@ -14,7 +14,7 @@ the RK4 step count and allocates the outputs; the arithmetic lives in the compil
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from functools import partial
 from typing import Any
 
@@ -512,60 +512,8 @@ class GearDynamics:
             steps_per_period=steps_per_period,
         ).result()
 
-    def sweep(
-        self,
-        speeds_rpm: np.ndarray,
-        torques_nm: np.ndarray,
-        branches: Sequence[Sequence[int]],
-        n_transient: int,
-        n_record: int,
-        continuation: bool = True,
-        lyapunov: bool = False,
-        phase0: float = 0.0,
-        steps_per_period: int | None = None,
-        initial_states: np.ndarray | None = None,
-        point_models: Sequence[GearDynamics] | None = None,
-        n_chunks: int = 1,
-        on_chunk: Callable[[int], None] | None = None,
-    ) -> SweepPoints:
-        """Integrate many constant-speed, constant-torque points, branch by branch, branches in parallel.
-
-        Along a branch each point starts from the final state and mesh phase of the point before it
-        (``continuation``), unless that point failed; the first point of a branch (and every point without
-        continuation) starts from its ``initial_states`` row at ``phase0``.
-
-        :param speeds_rpm: (n_points,) pinion speed of each point (rpm).
-        :param torques_nm: (n_points,) pinion torque of each point (N m).
-        :param branches: the point indices of each branch, in integration order (each point in one branch).
-        :param n_transient: discarded mesh periods per point.
-        :param n_record: recorded mesh periods per point.
-        :param continuation: carry the state along a branch.
-        :param lyapunov: largest Lyapunov exponent at every point.
-        :param phase0: mesh phase of the starts (cycles): the Poincare section's phase.
-        :param steps_per_period: fixed RK4 steps per mesh period (None: each point's model's rule).
-        :param initial_states: (n_points, N_STATE) start states (None: each point's static equilibrium).
-        :param point_models: one :class:`GearDynamics` per point (a parameter sweep); they must share this
-            model's stiffness table.  None: this model everywhere.
-        :param n_chunks: cut each branch into this many calls of equal work (a progress bar moves between).
-        :param on_chunk: called after each call with the number of points it integrated.
-        :return: :class:`SweepPoints` (Poincare states, reduced statistics, status per point).
-        """
-        return run_sweep_points(
-            self,
-            speeds_rpm,
-            torques_nm,
-            branches,
-            n_transient=n_transient,
-            n_record=n_record,
-            continuation=continuation,
-            lyapunov=lyapunov,
-            phase0=phase0,
-            steps_per_period=steps_per_period,
-            initial_states=initial_states,
-            point_models=point_models,
-            n_chunks=n_chunks,
-            on_chunk=on_chunk,
-        )
+    # the body lives in sweep_points.py with its helpers; ``self`` is its ``model`` argument
+    sweep = run_sweep_points
 
     @staticmethod
     def _breakpoints(name: str, values: Any) -> np.ndarray:

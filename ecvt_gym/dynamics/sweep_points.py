@@ -80,7 +80,30 @@ def run_sweep_points(
     n_chunks: int = 1,
     on_chunk: Callable[[int], None] | None = None,
 ) -> SweepPoints:
-    """The body of :meth:`GearDynamics.sweep` (see there for the parameters)."""
+    """Integrate many constant-speed, constant-torque points, branch by branch, branches in parallel.
+
+    This is :meth:`GearDynamics.sweep` (the method is this function; ``model`` is its ``self``).
+
+    Along a branch each point starts from the final state and mesh phase of the point before it
+    (``continuation``), unless that point failed; the first point of a branch (and every point without
+    continuation) starts from its ``initial_states`` row at ``phase0``.
+
+    :param speeds_rpm: (n_points,) pinion speed of each point (rpm).
+    :param torques_nm: (n_points,) pinion torque of each point (N m).
+    :param branches: the point indices of each branch, in integration order (each point in one branch).
+    :param n_transient: discarded mesh periods per point.
+    :param n_record: recorded mesh periods per point.
+    :param continuation: carry the state along a branch.
+    :param lyapunov: largest Lyapunov exponent at every point.
+    :param phase0: mesh phase of the starts (cycles): the Poincare section's phase.
+    :param steps_per_period: fixed RK4 steps per mesh period (None: each point's model's rule).
+    :param initial_states: (n_points, N_STATE) start states (None: each point's static equilibrium).
+    :param point_models: one :class:`GearDynamics` per point (a parameter sweep); they must share this
+        model's stiffness table.  None: this model everywhere.
+    :param n_chunks: cut each branch into this many calls of equal work (a progress bar moves between).
+    :param on_chunk: called after each call with the number of points it integrated.
+    :return: :class:`SweepPoints` (Poincare states, reduced statistics, status per point).
+    """
     from .model import LYAPUNOV_D0, MAX_SPEED_RPM, MAX_STEPS_PER_MESH_PERIOD
 
     speeds = check_finite_array("speeds_rpm", speeds_rpm, ndim=1)
