@@ -9,30 +9,15 @@ and :mod:`~ecvt_gym.paper.report` (one document model rendered to Markdown and H
 
 from __future__ import annotations
 
-from ecvt_gym.paper.cases import (
-    CASES,
-    FIDELITY,
-    PAPER_PHASE_POINTS,
-    SPEED_MAX_RPM,
-    SPEED_MIN_RPM,
-    TORQUES_NM,
-    Case,
-    Fidelity,
-)
+from ecvt_gym.paper import cases
+from ecvt_gym.paper.cases import *  # noqa: F403 (the cases' public names are the package's)
 from ecvt_gym.paper.claims import paper_claims
 from ecvt_gym.paper.report import Document, reproduction_document, to_html, to_markdown
 from ecvt_gym.paper.reproduction import Reproduction, reproduce
 
 __all__ = [
-    "CASES",
-    "FIDELITY",
-    "PAPER_PHASE_POINTS",
-    "SPEED_MAX_RPM",
-    "SPEED_MIN_RPM",
-    "TORQUES_NM",
-    "Case",
+    *cases.__all__,
     "Document",
-    "Fidelity",
     "Reproduction",
     "paper_claims",
     "reproduce",
