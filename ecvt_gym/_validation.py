@@ -19,6 +19,7 @@ __all__ = [
     "check_range",
     "check_int_range",
     "check_choice",
+    "check_instance",
     "check_finite_array",
     "check_broadcast",
 ]
@@ -100,6 +101,13 @@ def check_choice(name: str, value: object, choices: Iterable[object]) -> object:
     options = list(choices)
     if value not in options:
         raise ValueError(f"{name} must be one of {options!r}, got {value!r}")
+    return value
+
+
+def check_instance(name: str, value: object, kind: type) -> object:
+    """Return ``value`` if it is an instance of ``kind`` (TypeError naming both types otherwise)."""
+    if not isinstance(value, kind):
+        raise TypeError(f"{name} must be a {kind.__name__}, got {type(value).__name__}")
     return value
 
 

@@ -340,35 +340,21 @@ def build_loaded_tables(
 ):
     """Tables ``out[flank, cycle, torque row, phase column, OUT_*]`` at actual phase ``cycle + j / n_phase``
     (flank 0 drive, 1 coast, the coast read at the mirrored phase)."""
-    n_teeth = int(p[MESH_N_TEETH])
-    work = np.empty((SLICE_ROWS, n_teeth, gl_x.shape[0]))
-    sep = np.empty((n_teeth, gl_x.shape[0]))
-    gain = np.empty((n_teeth, gl_x.shape[0]))
-    lengths = np.empty(n_teeth)
-    loads = np.empty(n_teeth)
+    n_torque = ln_torque_grid.shape[0]
+    n = 2 * n_cycles * n_torque * n_phase
+    phases = np.empty(n)
+    torques = np.empty(n)
+    coast = np.empty(n, dtype=np.bool_)
+    row = 0
     for f in range(2):
         for m in range(n_cycles):
-            for i in range(ln_torque_grid.shape[0]):
+            for i in range(n_torque):
                 torque = math.exp(ln_torque_grid[i])
                 for j in range(n_phase):
-                    phase = m + j / n_phase
-                    ph = -phase if f == 1 else phase
-                    loaded_contact(
-                        ph,
-                        f == 1,
-                        torque,
-                        p,
-                        sv,
-                        spline,
-                        gl_x,
-                        gl_w,
-                        mg[f],
-                        pitch1[f],
-                        pitch2[f],
-                        work,
-                        sep,
-                        gain,
-                        lengths,
-                        loads,
-                        out[f, m, i, j],
-                    )
+                    phases[row] = m + j / n_phase
+                    torques[row] = torque
+                    coast[row] = f == 1
+                    row += 1
+    loaded_contact_many(
+        phases, torques, coast, p, sv, spline, gl_x, gl_w, mg, pitch1, pitch2, out.reshape((n, OUT_SIZE))
+    )

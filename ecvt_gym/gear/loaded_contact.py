@@ -23,7 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ecvt_gym._validation import check_finite_array, check_int_range
+from ecvt_gym._validation import check_int_range
 from ecvt_gym.gear._loaded_contact_kernel import (
     OUT_LOADED_FRACTION,
     OUT_LTE,
@@ -38,7 +38,7 @@ from ecvt_gym.gear._table_cache import cached_table_paths, save_npz_atomically, 
 from ecvt_gym.gear.contact_lines import MESH_BASE_RADIUS_PINION, MESH_COS_BETA_B
 from ecvt_gym.gear.geometry import HelicalGearPair
 from ecvt_gym.gear.micro_geometry import MeshMicroGeometry, pack_micro_geometry
-from ecvt_gym.gear.tvms import MeshStiffness
+from ecvt_gym.gear.tvms import MeshStiffness, broadcast_phase_torque
 
 __all__ = ["LoadedContact", "LoadedContactState", "LoadedContactTables", "MAX_TABLE_ENTRIES"]
 
@@ -251,17 +251,9 @@ class LoadedContact:
         :param phase_cycles: actual mesh phase(s) in mesh cycles (the integer part selects the tooth pairs).
         :param torque_nm: pinion torque(s) in N m.
         """
-        ph = check_finite_array("phase_cycles", np.atleast_1d(phase_cycles))
-        tq = check_finite_array("torque_nm", np.atleast_1d(torque_nm))
-        try:
-            ph_b, tq_b = np.broadcast_arrays(ph, tq)
-        except ValueError:
-            raise ValueError(
-                f"phase_cycles (shape {ph.shape}) and torque_nm (shape {tq.shape}) must broadcast together"
-            ) from None
-        shape = () if np.ndim(phase_cycles) == 0 and np.ndim(torque_nm) == 0 else ph_b.shape
-        phases = np.ascontiguousarray(ph_b.ravel(), dtype=np.float64)
-        torques = np.ascontiguousarray(tq_b.ravel(), dtype=np.float64)
+        phases, torques, shape, scalar = broadcast_phase_torque(phase_cycles, torque_nm)
+        if scalar:
+            shape = ()
         out = np.empty((phases.size, OUT_SIZE))
         ms = self.mesh_stiffness
         loaded_contact_many(

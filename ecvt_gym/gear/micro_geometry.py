@@ -36,6 +36,7 @@ import numpy as np
 from ecvt_gym._validation import (
     check_choice,
     check_finite,
+    check_instance,
     check_int_range,
     check_non_negative,
     check_positive,
@@ -192,10 +193,7 @@ class GearMicroGeometry:
 
     def __post_init__(self) -> None:
         for name in ("drive", "coast"):
-            if not isinstance(getattr(self, name), FlankMicroGeometry):
-                raise TypeError(
-                    f"{name} must be a FlankMicroGeometry, got {type(getattr(self, name)).__name__}"
-                )
+            check_instance(name, getattr(self, name), FlankMicroGeometry)
         object.__setattr__(
             self,
             "runout_eccentricity_um",
@@ -231,10 +229,7 @@ class MeshMicroGeometry:
 
     def __post_init__(self) -> None:
         for name in ("pinion", "gear"):
-            if not isinstance(getattr(self, name), GearMicroGeometry):
-                raise TypeError(
-                    f"{name} must be a GearMicroGeometry, got {type(getattr(self, name)).__name__}"
-                )
+            check_instance(name, getattr(self, name), GearMicroGeometry)
         object.__setattr__(
             self, "mesh_misalignment_um", check_finite("mesh_misalignment_um", self.mesh_misalignment_um)
         )
@@ -298,30 +293,22 @@ def _pack_member(vec, o, gear, member, flank, flank_name, runout_um, runout_phas
     vec[o + MG_ROOT_EXPONENT] = 1.0 if flank.root_relief_shape == "linear" else 2.0
     vec[o + MG_TIP_AMOUNT] = flank.tip_relief_um * _UM * cb
     vec[o + MG_ROOT_AMOUNT] = flank.root_relief_um * _UM * cb
-    if flank.tip_relief_um > 0.0:
-        s = _roll_length(
-            f"{where}.tip_relief_start",
-            rb,
-            flank.tip_relief_start_diameter_mm,
-            flank.tip_relief_start_roll_angle_deg,
-        )
-        if not s_sap <= s < s_tip:
-            raise ValueError(
-                f"{where}: the tip relief must start on the active profile ({span}), got {1e3 * s:.4f} mm"
+    for kind, start in (("tip", MG_TIP_START), ("root", MG_ROOT_START)):
+        if getattr(flank, f"{kind}_relief_um") > 0.0:
+            s = _roll_length(
+                f"{where}.{kind}_relief_start",
+                rb,
+                getattr(flank, f"{kind}_relief_start_diameter_mm"),
+                getattr(flank, f"{kind}_relief_start_roll_angle_deg"),
             )
-        vec[o + MG_TIP_START] = s
-    if flank.root_relief_um > 0.0:
-        s = _roll_length(
-            f"{where}.root_relief_start",
-            rb,
-            flank.root_relief_start_diameter_mm,
-            flank.root_relief_start_roll_angle_deg,
-        )
-        if not s_sap < s <= s_tip:
-            raise ValueError(
-                f"{where}: the root relief must start on the active profile ({span}), got {1e3 * s:.4f} mm"
-            )
-        vec[o + MG_ROOT_START] = s
+            # no relief of zero length: a tip relief may reach down to the SAP, a root relief up to the tip
+            on_profile = s_sap <= s < s_tip if kind == "tip" else s_sap < s <= s_tip
+            if not on_profile:
+                raise ValueError(
+                    f"{where}: the {kind} relief must start on the active profile ({span}), "
+                    f"got {1e3 * s:.4f} mm"
+                )
+            vec[o + start] = s
     vec[o + MG_CROWNING] = flank.lead_crowning_um * _UM * cb
     vec[o + MG_PROFILE_SLOPE] = flank.profile_slope_deviation_um * _UM * cb
     vec[o + MG_PROFILE_MID] = 0.5 * (s_sap + s_tip)
@@ -347,10 +334,8 @@ def pack_micro_geometry(gear: HelicalGearPair, micro: MeshMicroGeometry) -> tupl
     """Kernel arrays of ``micro`` on ``gear``: ``(mg (2, MG_SIZE), pitch_pinion (2, z1), pitch_gear (2,
     z2))``, flank 0 drive, 1 coast (normal direction, m); validates what needs the geometry (relief starts
     on the active profile, one pitch deviation per tooth)."""
-    if not isinstance(gear, HelicalGearPair):
-        raise TypeError(f"gear must be a HelicalGearPair, got {type(gear).__name__}")
-    if not isinstance(micro, MeshMicroGeometry):
-        raise TypeError(f"micro_geometry must be a MeshMicroGeometry, got {type(micro).__name__}")
+    check_instance("gear", gear, HelicalGearPair)
+    check_instance("micro_geometry", micro, MeshMicroGeometry)
     cb = math.cos(gear.geometry.base_helix_angle_rad)
     mg = np.zeros((2, MG_SIZE))
     pitch1 = np.zeros((2, gear.teeth_pinion))

@@ -171,17 +171,17 @@ def _exact_many(phases, torques, coast, p, sv, spline, gl_x, gl_w, out):
 
 @njit(cache=True)
 def _build_table(ln_torque_grid, n_phase, p, sv, spline, gl_x, gl_w, table):
-    n_teeth = int(p[MESH_N_TEETH])
-    work = np.empty((SLICE_ROWS, n_teeth, gl_x.shape[0]))
-    lengths = np.empty(n_teeth)
-    loads = np.empty(n_teeth)
-    k_pair = np.empty(n_teeth)
+    """``table[i, j]``: :func:`_exact_many` at phase ``j / n_phase`` and torque ``exp(ln_torque_grid[i])``
+    (drive flank), ``table`` C-contiguous (n_torque, n_phase)."""
+    n = ln_torque_grid.shape[0] * n_phase
+    phases = np.empty(n)
+    torques = np.empty(n)
     for i in range(ln_torque_grid.shape[0]):
         torque = math.exp(ln_torque_grid[i])
         for j in range(n_phase):
-            table[i, j] = mesh_stiffness_exact(
-                j / n_phase, torque, p, sv, spline, gl_x, gl_w, work, lengths, loads, k_pair
-            )
+            phases[i * n_phase + j] = j / n_phase
+            torques[i * n_phase + j] = torque
+    _exact_many(phases, torques, np.zeros(n, dtype=np.bool_), p, sv, spline, gl_x, gl_w, table.reshape(n))
 
 
 @njit(cache=True)
@@ -195,6 +195,26 @@ def _interp_many(table, ln_torque_grid, phases, torques, out):
 def _pair_state(phase, torque_abs, p, sv, spline, gl_x, gl_w, lengths, loads, k_pair):
     work = np.empty((SLICE_ROWS, int(p[MESH_N_TEETH]), gl_x.shape[0]))
     return mesh_stiffness_exact(phase, torque_abs, p, sv, spline, gl_x, gl_w, work, lengths, loads, k_pair)
+
+
+def broadcast_phase_torque(
+    phase_cycles: np.ndarray | float, torque_nm: np.ndarray | float
+) -> tuple[np.ndarray, np.ndarray, tuple[int, ...], bool]:
+    """Checked (phase, torque) pairs of a table or contact evaluation, broadcast together.
+
+    :return: ``(phases, torques, shape, scalar)``: contiguous float64 1-D phases (mesh cycles) and torques
+        (N m), the broadcast shape, and whether both inputs were scalars.
+    """
+    ph = check_finite_array("phase_cycles", np.atleast_1d(phase_cycles))
+    tq = check_finite_array("torque_nm", np.atleast_1d(torque_nm))
+    try:
+        ph_b, tq_b = np.broadcast_arrays(ph, tq)
+    except ValueError:
+        raise ValueError(
+            f"phase_cycles (shape {ph.shape}) and torque_nm (shape {tq.shape}) must broadcast together"
+        ) from None
+    scalar = np.ndim(phase_cycles) == 0 and np.ndim(torque_nm) == 0
+    return np.ascontiguousarray(ph_b.ravel()), np.ascontiguousarray(tq_b.ravel()), ph_b.shape, scalar
 
 
 def _stiffness_vector(gear: HelicalGearPair, fit1: SliceStiffnessFit, fit2: SliceStiffnessFit, t_min: float):
@@ -450,19 +470,6 @@ class MeshStiffness:
         """Slice-fit and contact-law vector handed to the kernels (read-only)."""
         return self._sv
 
-    def _broadcast(self, phase_cycles, torque_nm):
-        ph = check_finite_array("phase_cycles", np.atleast_1d(phase_cycles))
-        tq = check_finite_array("torque_nm", np.atleast_1d(torque_nm))
-        try:
-            ph_b, tq_b = np.broadcast_arrays(ph, tq)
-        except ValueError:
-            raise ValueError(
-                f"phase_cycles (shape {ph.shape}) and torque_nm (shape {tq.shape}) must broadcast together"
-            ) from None
-        shape = ph_b.shape
-        scalar = np.ndim(phase_cycles) == 0 and np.ndim(torque_nm) == 0
-        return np.ascontiguousarray(ph_b.ravel()), np.ascontiguousarray(tq_b.ravel()), shape, scalar
-
     # ------------------------------------------------------------------ evaluation
     def __call__(self, phase_cycles: np.ndarray | float, torque_nm: np.ndarray | float) -> np.ndarray | float:
         """Mesh stiffness from the table (N/m, tooth normal); negative torque reads the coast flank.
@@ -474,7 +481,7 @@ class MeshStiffness:
         :raises ValueError: a torque beyond the table (use :meth:`exact`, or a table with a larger
             ``torque_max_nm``).
         """
-        ph, tq, shape, scalar = self._broadcast(phase_cycles, torque_nm)
+        ph, tq, shape, scalar = broadcast_phase_torque(phase_cycles, torque_nm)
         self._check_in_table(tq)
         out = np.empty(ph.size)
         _interp_many(self.table_n_per_m, self.ln_torque_grid, ph, tq, out)
@@ -493,7 +500,7 @@ class MeshStiffness:
 
         ``|torque|`` at most ``torque_max_nm``, the range the model was built for (ValueError beyond).
         """
-        ph, tq, shape, scalar = self._broadcast(phase_cycles, torque_nm)
+        ph, tq, shape, scalar = broadcast_phase_torque(phase_cycles, torque_nm)
         self._check_in_table(tq)
         out = np.empty(ph.size)
         _exact_many(ph, np.abs(tq), tq < 0.0, self._mesh, self._sv, self._spline, self._gl_x, self._gl_w, out)
@@ -507,7 +514,7 @@ class MeshStiffness:
 
     def pair_state(self, phase_cycles: float, torque_nm: float) -> PairState:
         """Contact lengths, load sharing and stiffness of every tooth pair at one phase and torque."""
-        ph, tq, _, _ = self._broadcast(phase_cycles, torque_nm)
+        ph, tq, _, _ = broadcast_phase_torque(phase_cycles, torque_nm)
         if ph.size != 1:
             raise ValueError("pair_state takes one phase and one torque")
         phase = -ph[0] if tq[0] < 0.0 else ph[0]
