@@ -36,6 +36,7 @@ from ecvt_gym._validation import check_choice, check_finite_array, check_int_ran
 from ecvt_gym.dynamics import GearDynamics
 from ecvt_gym.dynamics import _layout as L
 from ecvt_gym.dynamics.kernels.stages import ramp_value
+from ecvt_gym.dynamics.tangent import map_job
 from ecvt_gym.gear._mesh_stiffness_kernel import mesh_stiffness_interp
 
 __all__ = [
@@ -586,27 +587,21 @@ def solve_ivp_stretch(
 def kernel_dte_samples(
     model: GearDynamics,
     state: np.ndarray,
-    speed_rpm: float | np.ndarray,
-    torque_nm: float | np.ndarray,
+    speed_rpm: float,
+    torque_nm: float,
     n_periods: int,
     steps_per_period: int,
     sample_every: int = 1,
     phase0: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """DTE from :meth:`GearDynamics.integrate` after every ``sample_every``-th RK4 step (no transient).
+    """DTE from the production stretch (:func:`ecvt_gym.dynamics.tangent.map_job`, run as
+    :meth:`GearDynamics.integrate` runs it) after every ``sample_every``-th RK4 step (no transient).
 
     :return: (sample phases in cycles, DTE in m).
     """
-    res = model.integrate(
-        state,
-        speed_rpm=speed_rpm,
-        torque_nm=torque_nm,
-        n_periods=n_periods,
-        n_transient=0,
-        phase0=phase0,
-        trajectory_every=sample_every,
-        steps_per_period=steps_per_period,
-    )
+    res = map_job(
+        model, state, speed_rpm, torque_nm, n_periods, phase0, steps_per_period, sample_every
+    ).result()
     n = res.trajectory.shape[0]
     phases = phase0 + (np.arange(1, n + 1) * sample_every) / steps_per_period
     return phases, res.trajectory[:, L.S_X].copy()

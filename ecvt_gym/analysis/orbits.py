@@ -25,7 +25,7 @@ import numpy as np
 from .._validation import check_finite_array, check_int_range, check_positive
 from ..dynamics import GearDynamics
 from ..dynamics._layout import N_STATE
-from ..dynamics.tangent import TangentResult, state_scales, tangent_map
+from ..dynamics.tangent import TangentResult, map_job, state_scales, tangent_map
 
 __all__ = ["PeriodicOrbit", "ShootingError", "find_periodic_orbit", "map_jacobian_fd", "extremum_refined"]
 
@@ -211,16 +211,8 @@ def map_jacobian_fd(
 
 def _plain_map(model, state, speed_rpm, torque_nm, n_periods, phase0, steps_per_period) -> np.ndarray:
     """``P^n(state)`` without the variational equations (the stretch kernel: the same state arithmetic)."""
-    res = model.integrate(
-        state,
-        speed_rpm=speed_rpm,
-        torque_nm=torque_nm,
-        n_periods=n_periods,
-        n_transient=0,
-        phase0=phase0,
-        steps_per_period=steps_per_period,
-    )
-    return res.final_state
+    job = map_job(model, state, speed_rpm, torque_nm, n_periods, phase0, steps_per_period)
+    return job.result().final_state
 
 
 def orbit_from_tangent(

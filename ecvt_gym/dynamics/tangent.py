@@ -23,9 +23,10 @@ from .kernels.variational import integrate_tangent
 from .results import IntegrationError
 
 if TYPE_CHECKING:
+    from .jobs import StretchJob
     from .model import GearDynamics
 
-__all__ = ["TangentResult", "tangent_map", "state_scales"]
+__all__ = ["TangentResult", "tangent_map", "map_job", "state_scales"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,39 @@ def state_scales(model: GearDynamics, speed_rpm: float) -> np.ndarray:
     return np.array([length] * (N_STATE // 2) + [length * omega] * (N_STATE // 2))
 
 
+def map_job(
+    model: GearDynamics,
+    state: np.ndarray,
+    speed_rpm: float,
+    torque_nm: float,
+    n_periods: int,
+    phase0: float,
+    steps_per_period: int | None,
+    trajectory_every: int = 0,
+) -> StretchJob:
+    """The stretch of the map ``P^n``: ``n_periods`` mesh periods from the section at ``phase0``, no
+    transient, at a constant speed and torque; ``job.result().final_state`` is ``P^n(state)``.
+
+    The arguments are those of :meth:`GearDynamics.job`, which validates them.
+    :raises ValueError: ``speed_rpm`` or ``torque_nm`` given as breakpoints (the map needs them constant).
+    """
+    job = model.job(
+        state,
+        speed_rpm=speed_rpm,
+        torque_nm=torque_nm,
+        n_periods=n_periods,
+        n_transient=0,
+        phase0=phase0,
+        trajectory_every=trajectory_every,
+        steps_per_period=steps_per_period,
+    )
+    if job.speed_bp_rpm.size != 1 or job.torque_bp_nm.size != 1:
+        raise ValueError(
+            "the map P^n needs a constant speed_rpm and torque_nm (scalars): the map is periodic"
+        )
+    return job
+
+
 def tangent_map(
     model: GearDynamics,
     state: np.ndarray,
@@ -95,19 +129,7 @@ def tangent_map(
         :func:`state_scales`) and sum ``ln R_ii`` (the Lyapunov spectrum).
     :raises IntegrationError: the state became non-finite.
     """
-    job = model.job(
-        state,
-        speed_rpm=speed_rpm,
-        torque_nm=torque_nm,
-        n_periods=n_periods,
-        n_transient=0,
-        phase0=phase0,
-        steps_per_period=steps_per_period,
-    )
-    if job.speed_bp_rpm.size != 1 or job.torque_bp_nm.size != 1:
-        raise ValueError(
-            "tangent_map needs a constant speed_rpm and torque_nm (scalars): the map is periodic"
-        )
+    job = map_job(model, state, speed_rpm, torque_nm, n_periods, phase0, steps_per_period)
     scale = state_scales(model, float(job.speed_bp_rpm[0]))
     if columns is None:
         # the identity in the coordinates the columns are measured in: scaled ones when orthonormalised
