@@ -43,39 +43,31 @@ def test_line_of_action_relations():
     )
 
 
-def test_khk_profile_shifted_spur_example():
-    """KHK Gear Technical Reference, profile-shifted spur pair: m 3, alpha 20 deg, z 12/24, x 0.6/0.36
-    -> working pressure angle 26.0886 deg, centre distance 56.4999 mm."""
-    geo = HelicalGearPair(
-        teeth_pinion=12,
-        teeth_gear=24,
-        normal_module_mm=3.0,
-        normal_pressure_angle_deg=20.0,
-        helix_angle_deg=0.0,
-        face_width_mm=20.0,
-        profile_shift_pinion=0.6,
-        profile_shift_gear=0.36,
-    ).geometry
-    assert math.degrees(geo.working_pressure_angle_rad) == pytest.approx(26.0886, abs=1e-4)
-    assert geo.centre_distance_m * 1e3 == pytest.approx(56.4999, abs=1e-4)
-    assert geo.overlap_ratio == 0.0
+# KHK Gear Technical Reference, worked examples of profile-shifted pairs (m_n 3 mm, alpha_n 20 deg): z1, z2,
+# beta (deg), b (mm), x1, x2 -> working transverse pressure angle (deg), centre distance (mm), its tolerance
+KHK_EXAMPLES = {
+    "spur": (12, 24, 0.0, 20.0, 0.6, 0.36, 26.0886, 56.4999, 1e-4),
+    "normal-system helical": (12, 60, 30.0, 30.0, 0.09809, 0.0, 23.1126, 125.000, 1e-3),
+}
 
 
-def test_khk_profile_shifted_helical_example():
-    """KHK Gear Technical Reference, normal-system helical pair: m_n 3, alpha_n 20 deg, beta 30 deg, z 12/60,
-    x_n 0.09809/0 -> working transverse pressure angle 23.1126 deg, centre distance 125.000 mm."""
+@pytest.mark.parametrize("example", KHK_EXAMPLES.values(), ids=KHK_EXAMPLES.keys())
+def test_khk_profile_shifted_examples(example):
+    z1, z2, beta_deg, b_mm, x1, x2, alpha_w_deg, centre_mm, centre_tol_mm = example
     geo = HelicalGearPair(
-        teeth_pinion=12,
-        teeth_gear=60,
+        teeth_pinion=z1,
+        teeth_gear=z2,
         normal_module_mm=3.0,
         normal_pressure_angle_deg=20.0,
-        helix_angle_deg=30.0,
-        face_width_mm=30.0,
-        profile_shift_pinion=0.09809,
-        profile_shift_gear=0.0,
+        helix_angle_deg=beta_deg,
+        face_width_mm=b_mm,
+        profile_shift_pinion=x1,
+        profile_shift_gear=x2,
     ).geometry
-    assert math.degrees(geo.working_pressure_angle_rad) == pytest.approx(23.1126, abs=1e-4)
-    assert geo.centre_distance_m * 1e3 == pytest.approx(125.000, abs=1e-3)
+    assert math.degrees(geo.working_pressure_angle_rad) == pytest.approx(alpha_w_deg, abs=1e-4)
+    assert geo.centre_distance_m * 1e3 == pytest.approx(centre_mm, abs=centre_tol_mm)
+    if beta_deg == 0.0:
+        assert geo.overlap_ratio == 0.0
 
 
 def test_inverse_involute_round_trip():
