@@ -21,39 +21,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import check_finite, check_finite_array, check_int_range, check_range
-from ._layout import (
-    N_PARAM,
-    N_STAT,
-    N_STATE,
-    P_BASE_RADIUS_P,
-    P_C_MESH,
-    P_C_Y_G,
-    P_C_Y_P,
-    P_C_Z_G,
-    P_C_Z_P,
-    P_COS_BETA_B,
-    P_DIVERGENCE_BOUND,
-    P_EXCITATION_CYCLES,
-    P_GAP_DAMPING,
-    P_HALF_BACKLASH,
-    P_K_Y_G,
-    P_K_Y_P,
-    P_K_Z_G,
-    P_K_Z_P,
-    P_LYAP_LENGTH,
-    P_MASS_E,
-    P_MASS_G,
-    P_MASS_P,
-    P_SIN_BETA_B,
-    P_STE_AMPLITUDE,
-    P_STE_PHASE,
-    P_TEETH_P,
-    S_X,
-    S_Y_G,
-    S_Y_P,
-    S_Z_G,
-    S_Z_P,
-)
+from . import _layout as L
 from .excitation import MeshExcitation, mesh_excitation
 from .jobs import StretchJob
 from .parameters import DynamicParameters
@@ -190,11 +158,11 @@ class GearDynamics:
             "pinion_teeth": self.pinion_teeth,
             "equivalent_mass_kg": self.equivalent_mass_kg,
             "mean_mesh_stiffness_n_per_m": k,
-            "mesh_damping_n_s_per_m": float(v[P_C_MESH]),
-            "bearing_damping_n_s_per_m": [float(v[i]) for i in (P_C_Y_P, P_C_Z_P, P_C_Y_G, P_C_Z_G)],
+            "mesh_damping_n_s_per_m": float(v[L.P_C_MESH]),
+            "bearing_damping_n_s_per_m": [float(v[i]) for i in (L.P_C_Y_P, L.P_C_Z_P, L.P_C_Y_G, L.P_C_Z_G)],
             "natural_frequencies_hz": [float(f) for f in self.natural_frequencies_hz(k)],
             "fastest_mode_hz": self.fastest_mode_hz,
-            "static_dte_m": float(self.static_state(t)[S_X]),
+            "static_dte_m": float(self.static_state(t)[L.S_X]),
             "steps_per_fastest_mode": STEPS_PER_FASTEST_MODE,
             "min_steps_per_mesh_period": MIN_STEPS_PER_MESH_PERIOD,
         }
@@ -265,30 +233,30 @@ class GearDynamics:
 
     def _pack_fixed(self) -> np.ndarray:
         p = self.params
-        v = np.zeros(N_PARAM)
-        v[P_MASS_P] = p.pinion_mass_kg
-        v[P_MASS_G] = p.gear_mass_kg
-        v[P_MASS_E] = self.equivalent_mass_kg
-        v[P_K_Y_P] = p.pinion_bearing_axial_stiffness_n_per_m
-        v[P_K_Z_P] = p.pinion_bearing_radial_stiffness_n_per_m
-        v[P_K_Y_G] = p.gear_bearing_axial_stiffness_n_per_m
-        v[P_K_Z_G] = p.gear_bearing_radial_stiffness_n_per_m
+        v = np.zeros(L.N_PARAM)
+        v[L.P_MASS_P] = p.pinion_mass_kg
+        v[L.P_MASS_G] = p.gear_mass_kg
+        v[L.P_MASS_E] = self.equivalent_mass_kg
+        v[L.P_K_Y_P] = p.pinion_bearing_axial_stiffness_n_per_m
+        v[L.P_K_Z_P] = p.pinion_bearing_radial_stiffness_n_per_m
+        v[L.P_K_Y_G] = p.gear_bearing_axial_stiffness_n_per_m
+        v[L.P_K_Z_G] = p.gear_bearing_radial_stiffness_n_per_m
         zb = 2.0 * p.bearing_damping_ratio
-        v[P_C_Y_P] = zb * math.sqrt(v[P_K_Y_P] * p.pinion_mass_kg)
-        v[P_C_Z_P] = zb * math.sqrt(v[P_K_Z_P] * p.pinion_mass_kg)
-        v[P_C_Y_G] = zb * math.sqrt(v[P_K_Y_G] * p.gear_mass_kg)
-        v[P_C_Z_G] = zb * math.sqrt(v[P_K_Z_G] * p.gear_mass_kg)
-        v[P_SIN_BETA_B] = math.sin(self.base_helix_angle_rad)
-        v[P_COS_BETA_B] = math.cos(self.base_helix_angle_rad)
-        v[P_BASE_RADIUS_P] = self.base_radius_pinion_m
-        v[P_HALF_BACKLASH] = p.half_backlash_m
-        v[P_STE_AMPLITUDE] = p.ste_amplitude_m
-        v[P_STE_PHASE] = p.ste_phase_rad
-        v[P_TEETH_P] = float(self.pinion_teeth)
-        v[P_GAP_DAMPING] = 1.0 if p.mesh_damping_in_separation else 0.0
+        v[L.P_C_Y_P] = zb * math.sqrt(v[L.P_K_Y_P] * p.pinion_mass_kg)
+        v[L.P_C_Z_P] = zb * math.sqrt(v[L.P_K_Z_P] * p.pinion_mass_kg)
+        v[L.P_C_Y_G] = zb * math.sqrt(v[L.P_K_Y_G] * p.gear_mass_kg)
+        v[L.P_C_Z_G] = zb * math.sqrt(v[L.P_K_Z_G] * p.gear_mass_kg)
+        v[L.P_SIN_BETA_B] = math.sin(self.base_helix_angle_rad)
+        v[L.P_COS_BETA_B] = math.cos(self.base_helix_angle_rad)
+        v[L.P_BASE_RADIUS_P] = self.base_radius_pinion_m
+        v[L.P_HALF_BACKLASH] = p.half_backlash_m
+        v[L.P_STE_AMPLITUDE] = p.ste_amplitude_m
+        v[L.P_STE_PHASE] = p.ste_phase_rad
+        v[L.P_TEETH_P] = float(self.pinion_teeth)
+        v[L.P_GAP_DAMPING] = 1.0 if p.mesh_damping_in_separation else 0.0
         ex = self.excitation
-        v[P_EXCITATION_CYCLES] = float(ex.n_cycles)
-        v[P_LYAP_LENGTH] = max(ex.half_backlash_bound_m(p), ex.ste_bound_m(p), 1.0e-6)
+        v[L.P_EXCITATION_CYCLES] = float(ex.n_cycles)
+        v[L.P_LYAP_LENGTH] = max(ex.half_backlash_bound_m(p), ex.ste_bound_m(p), 1.0e-6)
         return v
 
     def packed_parameters(self, torque_nm: float | np.ndarray) -> np.ndarray:
@@ -307,10 +275,10 @@ class GearDynamics:
         mean_abs_torque = (
             max_abs_torque_nm if abs_torques.size == 1 else float(abs_torques.sum()) / abs_torques.size
         )
-        v[P_C_MESH] = self.mesh_damping_n_s_per_m(mean_abs_torque)
-        x_static = abs(float(self._static_coordinates(max_abs_torque_nm, self._k_min, 0.0)[S_X]))
+        v[L.P_C_MESH] = self.mesh_damping_n_s_per_m(mean_abs_torque)
+        x_static = abs(float(self._static_coordinates(max_abs_torque_nm, self._k_min, 0.0)[L.S_X]))
         ex = self.excitation
-        v[P_DIVERGENCE_BOUND] = 1.0e3 * (
+        v[L.P_DIVERGENCE_BOUND] = 1.0e3 * (
             ex.half_backlash_bound_m(self.params) + ex.ste_bound_m(self.params) + x_static + 1e-6
         )
         return v
@@ -323,13 +291,13 @@ class GearDynamics:
         b = p.half_backlash_m if half_backlash_m is None else half_backlash_m
         sb, cb = math.sin(self.base_helix_angle_rad), math.cos(self.base_helix_angle_rad)
         f_n = torque_nm / (self.base_radius_pinion_m * cb)  # normal mesh force from m_e x'' = 0
-        q = np.zeros(N_STATE)
-        q[S_Y_P] = -f_n * sb / p.pinion_bearing_axial_stiffness_n_per_m
-        q[S_Z_P] = -f_n * cb / p.pinion_bearing_radial_stiffness_n_per_m
-        q[S_Y_G] = f_n * sb / p.gear_bearing_axial_stiffness_n_per_m
-        q[S_Z_G] = f_n * cb / p.gear_bearing_radial_stiffness_n_per_m
+        q = np.zeros(L.N_STATE)
+        q[L.S_Y_P] = -f_n * sb / p.pinion_bearing_axial_stiffness_n_per_m
+        q[L.S_Z_P] = -f_n * cb / p.pinion_bearing_radial_stiffness_n_per_m
+        q[L.S_Y_G] = f_n * sb / p.gear_bearing_axial_stiffness_n_per_m
+        q[L.S_Z_G] = f_n * cb / p.gear_bearing_radial_stiffness_n_per_m
         delta = math.copysign(b, torque_nm) + f_n / k_mesh if torque_nm != 0.0 else 0.0
-        q[S_X] = (delta + ste_m - (q[S_Z_P] - q[S_Z_G]) * cb - (q[S_Y_P] - q[S_Y_G]) * sb) / cb
+        q[L.S_X] = (delta + ste_m - (q[L.S_Z_P] - q[L.S_Z_G]) * cb - (q[L.S_Y_P] - q[L.S_Y_G]) * sb) / cb
         return q
 
     def quasi_static_dte_m(self, torque_nm: float, phases: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -343,7 +311,7 @@ class GearDynamics:
         ph = np.asarray(phases, dtype=np.float64).ravel()
         e, b = self.excitation.ste_and_half_backlash_m(ph, self.params)
         # the bearings' share (an infinitely stiff mesh without backlash), then the mesh's at each phase
-        bearings = self._static_coordinates(t, math.inf, 0.0, 0.0)[S_X]
+        bearings = self._static_coordinates(t, math.inf, 0.0, 0.0)[L.S_X]
         cb = math.cos(self.base_helix_angle_rad)
         if t == 0.0:
             return bearings + e / cb
@@ -416,8 +384,8 @@ class GearDynamics:
         state.
         """
         s = check_finite_array("state", state, ndim=1)
-        if s.shape != (N_STATE,):
-            raise ValueError(f"state must have shape ({N_STATE},), got {s.shape}")
+        if s.shape != (L.N_STATE,):
+            raise ValueError(f"state must have shape ({L.N_STATE},), got {s.shape}")
         speeds = self._breakpoints("speed_rpm", speed_rpm)
         speed_min, speed_max = _extremes(speeds)
         if speed_min <= 0.0 or speed_max > MAX_SPEED_RPM:
@@ -463,10 +431,10 @@ class GearDynamics:
             trajectory_every=trajectory_every,
             lyapunov=bool(lyapunov),
             lyapunov_d0=LYAPUNOV_D0,
-            poincare=np.empty((n_periods, N_STATE)),
-            trajectory=np.empty((n_traj, N_STATE)),
+            poincare=np.empty((n_periods, L.N_STATE)),
+            trajectory=np.empty((n_traj, L.N_STATE)),
             trajectory_time_s=np.empty(n_traj),
-            stats=np.empty(N_STAT),
+            stats=np.empty(L.N_STAT),
             failure_hint=partial(self._failure_hint, n_steps, speeds, torques),
         )
 
