@@ -204,6 +204,20 @@ class Drivetrain:
         return min(max(r, self.variator.ratio_min), self.variator.ratio_max)
 
     # ------------------------------------------------------------------ operating points
+    def _input_ranges(self) -> tuple[tuple[str, float, float, str], ...]:
+        """``(name, low, high, unit)`` of the operating-point inputs, in argument order (bounds inclusive)."""
+        return (
+            ("wheel_speed_rad_s", 0.0, self.max_wheel_speed_rad_s, "rad/s"),
+            ("wheel_torque_nm", -MAX_WHEEL_TORQUE_NM, MAX_WHEEL_TORQUE_NM, "N m"),
+            ("ratio", self.variator.ratio_min, self.variator.ratio_max, ""),
+            (
+                "motor_acceleration_rad_s2",
+                -MAX_MOTOR_ACCELERATION_RAD_S2,
+                MAX_MOTOR_ACCELERATION_RAD_S2,
+                "rad/s^2",
+            ),
+        )
+
     def operating_point(
         self,
         wheel_speed_rad_s: float,
@@ -220,15 +234,10 @@ class Drivetrain:
             inertia (``TractionMotor.rotor_inertia_kg_m2 > 0``).
         :return: the :class:`OperatingPoint` (motor speed and torque clipped to the envelope, power flows).
         """
-        w = check_range("wheel_speed_rad_s", wheel_speed_rad_s, 0.0, self.max_wheel_speed_rad_s, "rad/s")
-        t = check_range("wheel_torque_nm", wheel_torque_nm, -MAX_WHEEL_TORQUE_NM, MAX_WHEEL_TORQUE_NM, "N m")
-        r = check_range("ratio", ratio, self.variator.ratio_min, self.variator.ratio_max)
-        a = check_range(
-            "motor_acceleration_rad_s2",
-            motor_acceleration_rad_s2,
-            -MAX_MOTOR_ACCELERATION_RAD_S2,
-            MAX_MOTOR_ACCELERATION_RAD_S2,
-            "rad/s^2",
+        values = (wheel_speed_rad_s, wheel_torque_nm, ratio, motor_acceleration_rad_s2)
+        w, t, r, a = (
+            check_range(name, value, low, high, unit)
+            for (name, low, high, unit), value in zip(self._input_ranges(), values, strict=True)
         )
         row = np.empty(L.N_OP, dtype=np.float64)
         K.operating_point(w, t, r, a, self._params, row)
@@ -241,14 +250,8 @@ class Drivetrain:
         ratio: object,
         motor_acceleration_rad_s2: object = 0.0,
     ) -> OperatingPoints:
-        """Vectorised :meth:`operating_point` (inputs broadcast together, the same ranges).
-
-        :param wheel_speed_rad_s: wheel speeds, rad/s, in ``[0, max_wheel_speed_rad_s]``.
-        :param wheel_torque_nm: wheel torque demands, N m, ``|T| <= MAX_WHEEL_TORQUE_NM``.
-        :param ratio: variator ratios in the range.
-        :param motor_acceleration_rad_s2: motor angular accelerations, rad/s^2.
-        :return: the :class:`OperatingPoints` (1-D arrays, flattened in C order).
-        """
+        """Vectorised :meth:`operating_point`: its parameters as arrays (or scalars) broadcast together, in
+        the same ranges; the :class:`OperatingPoints` hold 1-D arrays, flattened in C order."""
         w = check_finite_array("wheel_speed_rad_s", wheel_speed_rad_s, min_len=1)
         t = check_finite_array("wheel_torque_nm", wheel_torque_nm, min_len=1)
         r = check_finite_array("ratio", ratio, min_len=1)
@@ -259,19 +262,7 @@ class Drivetrain:
                 wheel_speed_rad_s=w, wheel_torque_nm=t, ratio=r, motor_acceleration_rad_s2=a
             )
         )
-        lo, hi = self.variator.ratio_min, self.variator.ratio_max
-        for name, values, low, high, unit in (
-            ("wheel_speed_rad_s", w, 0.0, self.max_wheel_speed_rad_s, "rad/s"),
-            ("wheel_torque_nm", t, -MAX_WHEEL_TORQUE_NM, MAX_WHEEL_TORQUE_NM, "N m"),
-            ("ratio", r, lo, hi, ""),
-            (
-                "motor_acceleration_rad_s2",
-                a,
-                -MAX_MOTOR_ACCELERATION_RAD_S2,
-                MAX_MOTOR_ACCELERATION_RAD_S2,
-                "rad/s^2",
-            ),
-        ):
+        for (name, low, high, unit), values in zip(self._input_ranges(), (w, t, r, a), strict=True):
             outside = (values < low) | (values > high)
             if outside.any():
                 bad = float(values[outside][0])
