@@ -14,3 +14,20 @@ def integrate_from_static(model: Any, speed_rpm: Any, torque_nm: float, **kwargs
     :param kwargs: the other keywords of ``integrate`` (``n_periods``, ``n_transient``, ...).
     """
     return model.integrate(model.static_state(torque_nm), speed_rpm=speed_rpm, torque_nm=torque_nm, **kwargs)
+
+
+#: the columns of a gear-pair row (:func:`pair_kwargs`): teeth, normal module and pressure angle, helix
+#: angle and face width
+PAIR_FIELDS = (
+    "teeth_pinion",
+    "teeth_gear",
+    "normal_module_mm",
+    "normal_pressure_angle_deg",
+    "helix_angle_deg",
+    "face_width_mm",
+)
+
+
+def pair_kwargs(*values: float, **more: float) -> dict[str, float]:
+    """``HelicalGearPair`` keywords from one row in the order of :data:`PAIR_FIELDS` (more by keyword)."""
+    return dict(zip(PAIR_FIELDS, values, strict=True), **more)

@@ -7,6 +7,7 @@ import json
 import math
 
 import pytest
+from _runs import pair_kwargs
 
 from ecvt_gym.gear import HelicalGearPair
 from ecvt_gym.gear.geometry import inverse_involute, involute
@@ -43,30 +44,31 @@ def test_line_of_action_relations():
     )
 
 
-# KHK Gear Technical Reference, worked examples of profile-shifted pairs (m_n 3 mm, alpha_n 20 deg): z1, z2,
-# beta (deg), b (mm), x1, x2 -> working transverse pressure angle (deg), centre distance (mm), its tolerance
+# KHK Gear Technical Reference, worked examples of profile-shifted pairs (m_n 3 mm, alpha_n 20 deg): the pair
+# -> working transverse pressure angle (deg), centre distance (mm) and its tolerance
 KHK_EXAMPLES = {
-    "spur": (12, 24, 0.0, 20.0, 0.6, 0.36, 26.0886, 56.4999, 1e-4),
-    "normal-system helical": (12, 60, 30.0, 30.0, 0.09809, 0.0, 23.1126, 125.000, 1e-3),
+    "spur": (
+        pair_kwargs(12, 24, 3.0, 20.0, 0.0, 20.0, profile_shift_pinion=0.6, profile_shift_gear=0.36),
+        26.0886,
+        56.4999,
+        1e-4,
+    ),
+    "normal-system helical": (
+        pair_kwargs(12, 60, 3.0, 20.0, 30.0, 30.0, profile_shift_pinion=0.09809, profile_shift_gear=0.0),
+        23.1126,
+        125.000,
+        1e-3,
+    ),
 }
 
 
 @pytest.mark.parametrize("example", KHK_EXAMPLES.values(), ids=KHK_EXAMPLES.keys())
 def test_khk_profile_shifted_examples(example):
-    z1, z2, beta_deg, b_mm, x1, x2, alpha_w_deg, centre_mm, centre_tol_mm = example
-    geo = HelicalGearPair(
-        teeth_pinion=z1,
-        teeth_gear=z2,
-        normal_module_mm=3.0,
-        normal_pressure_angle_deg=20.0,
-        helix_angle_deg=beta_deg,
-        face_width_mm=b_mm,
-        profile_shift_pinion=x1,
-        profile_shift_gear=x2,
-    ).geometry
+    pair, alpha_w_deg, centre_mm, centre_tol_mm = example
+    geo = HelicalGearPair(**pair).geometry
     assert math.degrees(geo.working_pressure_angle_rad) == pytest.approx(alpha_w_deg, abs=1e-4)
     assert geo.centre_distance_m * 1e3 == pytest.approx(centre_mm, abs=centre_tol_mm)
-    if beta_deg == 0.0:
+    if pair["helix_angle_deg"] == 0.0:
         assert geo.overlap_ratio == 0.0
 
 
@@ -76,14 +78,7 @@ def test_inverse_involute_round_trip():
 
 
 def test_spur_pair_is_first_class():
-    g = HelicalGearPair(
-        teeth_pinion=20,
-        teeth_gear=40,
-        normal_module_mm=2.0,
-        normal_pressure_angle_deg=20.0,
-        helix_angle_deg=0.0,
-        face_width_mm=20.0,
-    )
+    g = HelicalGearPair(**pair_kwargs(20, 40, 2.0, 20.0, 0.0, 20.0))
     geo = g.geometry
     assert geo.base_helix_angle_rad == 0.0
     assert geo.overlap_ratio == 0.0

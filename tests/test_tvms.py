@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from _runs import pair_kwargs
 from scipy.integrate import quad
 
 from ecvt_gym.gear import HelicalGearPair, MeshStiffness, contact_line_lengths, iso6336_stiffness
@@ -18,27 +19,14 @@ from ecvt_gym.gear.tooth_stiffness import (
     slice_stiffness_n_per_m2,
 )
 
-#: the columns of the test pairs below (further HelicalGearPair fields by keyword)
-PAIR_FIELDS = (
-    "teeth_pinion",
-    "teeth_gear",
-    "normal_module_mm",
-    "normal_pressure_angle_deg",
-    "helix_angle_deg",
-    "face_width_mm",
-)
-
-
-def _pair(*values: float, **more: float) -> dict[str, float]:
-    """HelicalGearPair keywords from one row in the order of PAIR_FIELDS."""
-    return dict(zip(PAIR_FIELDS, values, strict=True), **more)
-
-
-SPUR_20 = _pair(25, 68, 2.0, 20.0, 0.0, 20.0)
+# teeth z1/z2, normal module (mm), normal pressure angle (deg), helix angle (deg), face width (mm)
+SPUR_20 = pair_kwargs(25, 68, 2.0, 20.0, 0.0, 20.0)
 # Wu, Zuo & Parey (2008), J. Sound Vib. 317:608-624, after Tian (2004): 19/48 teeth, m 3.2 mm, 20 deg, 16 mm
-SPUR_WU = _pair(19, 48, 3.2, 20.0, 0.0, 16.0)
-HELICAL_15 = _pair(30, 60, 2.5, 20.0, 15.0, 25.0)
-HELICAL_SHIFTED = _pair(20, 50, 3.0, 20.0, 20.0, 30.0, profile_shift_pinion=0.3, profile_shift_gear=-0.1)
+SPUR_WU = pair_kwargs(19, 48, 3.2, 20.0, 0.0, 16.0)
+HELICAL_15 = pair_kwargs(30, 60, 2.5, 20.0, 15.0, 25.0)
+HELICAL_SHIFTED = pair_kwargs(
+    20, 50, 3.0, 20.0, 20.0, 30.0, profile_shift_pinion=0.3, profile_shift_gear=-0.1
+)
 
 
 @pytest.fixture(scope="module")
