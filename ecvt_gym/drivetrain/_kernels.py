@@ -16,61 +16,7 @@ import math
 
 from numba import njit
 
-from ecvt_gym.drivetrain.layout import (
-    D_ETA_FINAL,
-    D_ETA_MESH,
-    D_ETA_VARIATOR,
-    D_FINAL_RATIO,
-    D_PAIR_RATIO,
-    D_REGEN_BEST_CAP,
-    D_VAR_DRAG_TORQUE,
-    D_VAR_RATIO_LOSS,
-    E_ELECTRICAL_DRAWN,
-    E_ELECTRICAL_REGENERATED,
-    ENERGY_POWER_COLUMNS,
-    M_BASE_SPEED,
-    M_EDDY_SHARE,
-    M_FRICTION_MAX,
-    M_FW_TORQUE,
-    M_IRON_BASE,
-    M_K_COPPER,
-    M_MAX_SPEED,
-    M_PEAK_POWER,
-    M_PEAK_TORQUE,
-    M_REGEN_POWER,
-    M_REGEN_TORQUE,
-    M_ROTOR_INERTIA,
-    M_WINDAGE_MAX,
-    N_ENERGY,
-    OP_DRIVELINE_LOSS,
-    OP_ELECTRICAL_POWER,
-    OP_FRICTION_BRAKE_POWER,
-    OP_FRICTION_BRAKE_TORQUE,
-    OP_MOTOR_LOSS,
-    OP_MOTOR_SPEED,
-    OP_MOTOR_TORQUE,
-    OP_MOTOR_TORQUE_DEMAND,
-    OP_MOTOR_TORQUE_MAX,
-    OP_MOTOR_TORQUE_MIN,
-    OP_OVERSPEED,
-    OP_PINION_TORQUE,
-    OP_ROTOR_POWER,
-    OP_TORQUE_LIMITED,
-    OP_TOTAL_RATIO,
-    OP_TRACTION_DEFICIT,
-    OP_UNMET_POWER,
-    OP_WHEEL_POWER,
-    OP_WHEEL_TORQUE_DELIVERED,
-    OP_WHEEL_TORQUE_DEMAND,
-    R_AERO,
-    R_FIXED_RATIO,
-    R_INERTIAL_MASS,
-    R_RATE_MAX,
-    R_RATIO_TIME_CONSTANT,
-    R_ROLLING,
-    R_WEIGHT,
-    R_WHEEL_RADIUS,
-)
+from ecvt_gym.drivetrain import layout as L
 
 # relative tolerance on the maximum speed, so that a ratio computed to put the motor exactly at its maximum
 # speed is not flagged as overspeed by floating-point rounding
@@ -91,36 +37,36 @@ def _envelope_limit(speed_magnitude, torque_limit, power_limit, max_speed):
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def motor_max_torque(speed_rad_s, p):
     """Motoring torque limit in N m (>= 0) at a speed magnitude in rad/s."""
-    return _envelope_limit(abs(speed_rad_s), p[M_PEAK_TORQUE], p[M_PEAK_POWER], p[M_MAX_SPEED])
+    return _envelope_limit(abs(speed_rad_s), p[L.M_PEAK_TORQUE], p[L.M_PEAK_POWER], p[L.M_MAX_SPEED])
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def motor_min_torque(speed_rad_s, p):
     """Generating torque limit in N m (<= 0) at a speed magnitude in rad/s."""
-    return 0.0 - _envelope_limit(abs(speed_rad_s), p[M_REGEN_TORQUE], p[M_REGEN_POWER], p[M_MAX_SPEED])
+    return 0.0 - _envelope_limit(abs(speed_rad_s), p[L.M_REGEN_TORQUE], p[L.M_REGEN_POWER], p[L.M_MAX_SPEED])
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def motor_loss_components(torque_nm, speed_rad_s, p):
     """Loss powers ``(copper, iron, mechanical)`` in W at a torque (N m) and speed (rad/s)."""
     w = abs(speed_rad_s)
-    wb = p[M_BASE_SPEED]
-    wmax = p[M_MAX_SPEED]
+    wb = p[L.M_BASE_SPEED]
+    wmax = p[L.M_MAX_SPEED]
     # copper: q-axis (torque) current plus the d-axis field-weakening current above base speed
     fw = 0.0
     if w > wb:
-        fw = p[M_FW_TORQUE] * (1.0 - wb / w) / (1.0 - wb / wmax)
-    copper = p[M_K_COPPER] * (torque_nm * torque_nm + fw * fw)
+        fw = p[L.M_FW_TORQUE] * (1.0 - wb / w) / (1.0 - wb / wmax)
+    copper = p[L.M_K_COPPER] * (torque_nm * torque_nm + fw * fw)
     # iron: hysteresis ~ f B^2, eddy ~ f^2 B^2; B constant to base speed, ~ wb / w above (voltage limit)
     x = w / wb
-    se = p[M_EDDY_SHARE]
+    se = p[L.M_EDDY_SHARE]
     if x <= 1.0:
-        iron = p[M_IRON_BASE] * ((1.0 - se) * x + se * x * x)
+        iron = p[L.M_IRON_BASE] * ((1.0 - se) * x + se * x * x)
     else:
-        iron = p[M_IRON_BASE] * ((1.0 - se) / x + se)
+        iron = p[L.M_IRON_BASE] * ((1.0 - se) / x + se)
     # mechanical: bearing friction (constant torque) and windage (~ w^3)
     y = w / wmax
-    mech = p[M_FRICTION_MAX] * y + p[M_WINDAGE_MAX] * y * y * y
+    mech = p[L.M_FRICTION_MAX] * y + p[L.M_WINDAGE_MAX] * y * y * y
     return copper, iron, mech
 
 
@@ -159,7 +105,7 @@ def motor_envelope_array(speed_rad_s, p, out_max, out_min):
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def variator_loss_share(ratio, p):
     """Torque-proportional loss share of the variator at a ratio: ``(1 - eta_0) + k_r |ln i|``, <= 0.5."""
-    c = (1.0 - p[D_ETA_VARIATOR]) + p[D_VAR_RATIO_LOSS] * abs(math.log(ratio))
+    c = (1.0 - p[L.D_ETA_VARIATOR]) + p[L.D_VAR_RATIO_LOSS] * abs(math.log(ratio))
     return c if c < 0.5 else 0.5
 
 
@@ -172,7 +118,7 @@ def variator_drag_torque(ratio, input_speed_rad_s, p):
     """
     if input_speed_rad_s <= 0.0:
         return 0.0
-    return p[D_VAR_DRAG_TORQUE] * 2.0 / (1.0 + ratio)
+    return p[L.D_VAR_DRAG_TORQUE] * 2.0 / (1.0 + ratio)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -184,35 +130,35 @@ def pinion_torque_for_wheel(wheel_torque_nm, ratio, wheel_speed_rad_s, p):
     (:func:`variator_drag_torque`) and its loss share depends on the ratio (:func:`variator_loss_share`).
     """
     t_var_out = (
-        wheel_torque_nm / (p[D_FINAL_RATIO] * p[D_ETA_FINAL])
+        wheel_torque_nm / (p[L.D_FINAL_RATIO] * p[L.D_ETA_FINAL])
         if wheel_torque_nm >= 0.0
-        else wheel_torque_nm * p[D_ETA_FINAL] / p[D_FINAL_RATIO]
+        else wheel_torque_nm * p[L.D_ETA_FINAL] / p[L.D_FINAL_RATIO]
     )
     keep = 1.0 - variator_loss_share(ratio, p)
-    w_in = ratio * p[D_FINAL_RATIO] * wheel_speed_rad_s
+    w_in = ratio * p[L.D_FINAL_RATIO] * wheel_speed_rad_s
     t_var_in = (t_var_out / (ratio * keep) if t_var_out >= 0.0 else t_var_out * keep / ratio) + (
         variator_drag_torque(ratio, w_in, p)
     )
     if t_var_in >= 0.0:
-        return t_var_in / (p[D_PAIR_RATIO] * p[D_ETA_MESH])
-    return t_var_in * p[D_ETA_MESH] / p[D_PAIR_RATIO]
+        return t_var_in / (p[L.D_PAIR_RATIO] * p[L.D_ETA_MESH])
+    return t_var_in * p[L.D_ETA_MESH] / p[L.D_PAIR_RATIO]
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def wheel_torque_for_pinion(pinion_torque_nm, ratio, wheel_speed_rad_s, p):
     """The inverse of :func:`pinion_torque_for_wheel`: wheel torque delivered for a pinion torque, N m."""
     t_var_in = (
-        pinion_torque_nm * p[D_PAIR_RATIO] * p[D_ETA_MESH]
+        pinion_torque_nm * p[L.D_PAIR_RATIO] * p[L.D_ETA_MESH]
         if pinion_torque_nm >= 0.0
-        else pinion_torque_nm * p[D_PAIR_RATIO] / p[D_ETA_MESH]
+        else pinion_torque_nm * p[L.D_PAIR_RATIO] / p[L.D_ETA_MESH]
     )
-    w_in = ratio * p[D_FINAL_RATIO] * wheel_speed_rad_s
+    w_in = ratio * p[L.D_FINAL_RATIO] * wheel_speed_rad_s
     x = t_var_in - variator_drag_torque(ratio, w_in, p)
     keep = 1.0 - variator_loss_share(ratio, p)
     t_var_out = x * ratio * keep if x >= 0.0 else x * ratio / keep
     if t_var_out >= 0.0:
-        return t_var_out * p[D_FINAL_RATIO] * p[D_ETA_FINAL]
-    return t_var_out * p[D_FINAL_RATIO] / p[D_ETA_FINAL]
+        return t_var_out * p[L.D_FINAL_RATIO] * p[L.D_ETA_FINAL]
+    return t_var_out * p[L.D_FINAL_RATIO] / p[L.D_ETA_FINAL]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -235,16 +181,16 @@ def operating_point(wheel_speed_rad_s, wheel_torque_nm, ratio, motor_accel_rad_s
     :param p: parameter vector (``M_*`` and ``D_*`` layout).
     :param out: float64 (N_OP,) result vector, overwritten.
     """
-    total = p[D_PAIR_RATIO] * ratio * p[D_FINAL_RATIO]
+    total = p[L.D_PAIR_RATIO] * ratio * p[L.D_FINAL_RATIO]
     w_m = total * wheel_speed_rad_s
     t_load = pinion_torque_for_wheel(wheel_torque_nm, ratio, wheel_speed_rad_s, p)
-    t_acc = p[M_ROTOR_INERTIA] * motor_accel_rad_s2
+    t_acc = p[L.M_ROTOR_INERTIA] * motor_accel_rad_s2
     t_req = t_load + t_acc
     t_hi = motor_max_torque(w_m, p)
     t_lo_envelope = motor_min_torque(w_m, p)
     t_lo = t_lo_envelope
-    if p[D_REGEN_BEST_CAP] > 0.5:
-        t_best = -w_m / (2.0 * p[M_K_COPPER])
+    if p[L.D_REGEN_BEST_CAP] > 0.5:
+        t_best = -w_m / (2.0 * p[L.M_K_COPPER])
         if t_best > t_lo:
             t_lo = t_best
     t_m = t_req
@@ -270,26 +216,26 @@ def operating_point(wheel_speed_rad_s, wheel_torque_nm, ratio, motor_accel_rad_s
     p_pinion = t_p * w_m
     p_rotor = t_acc * w_m
     p_loss = motor_loss_power(t_m, w_m, p)
-    out[OP_TOTAL_RATIO] = total
-    out[OP_MOTOR_SPEED] = w_m
-    out[OP_MOTOR_TORQUE_DEMAND] = t_req
-    out[OP_MOTOR_TORQUE] = t_m
-    out[OP_WHEEL_TORQUE_DEMAND] = wheel_torque_nm
-    out[OP_WHEEL_TORQUE_DELIVERED] = t_w_del
-    out[OP_TRACTION_DEFICIT] = deficit
-    out[OP_FRICTION_BRAKE_TORQUE] = brake
-    out[OP_WHEEL_POWER] = p_wheel
-    out[OP_DRIVELINE_LOSS] = p_pinion - p_wheel
-    out[OP_MOTOR_LOSS] = p_loss
-    out[OP_ELECTRICAL_POWER] = p_pinion + p_rotor + p_loss
-    out[OP_FRICTION_BRAKE_POWER] = brake * wheel_speed_rad_s
-    out[OP_UNMET_POWER] = deficit * wheel_speed_rad_s
-    out[OP_TORQUE_LIMITED] = limited
-    out[OP_OVERSPEED] = 1.0 if w_m > p[M_MAX_SPEED] * _SPEED_TOL else 0.0
-    out[OP_PINION_TORQUE] = t_p
-    out[OP_ROTOR_POWER] = p_rotor
-    out[OP_MOTOR_TORQUE_MAX] = t_hi
-    out[OP_MOTOR_TORQUE_MIN] = t_lo_envelope
+    out[L.OP_TOTAL_RATIO] = total
+    out[L.OP_MOTOR_SPEED] = w_m
+    out[L.OP_MOTOR_TORQUE_DEMAND] = t_req
+    out[L.OP_MOTOR_TORQUE] = t_m
+    out[L.OP_WHEEL_TORQUE_DEMAND] = wheel_torque_nm
+    out[L.OP_WHEEL_TORQUE_DELIVERED] = t_w_del
+    out[L.OP_TRACTION_DEFICIT] = deficit
+    out[L.OP_FRICTION_BRAKE_TORQUE] = brake
+    out[L.OP_WHEEL_POWER] = p_wheel
+    out[L.OP_DRIVELINE_LOSS] = p_pinion - p_wheel
+    out[L.OP_MOTOR_LOSS] = p_loss
+    out[L.OP_ELECTRICAL_POWER] = p_pinion + p_rotor + p_loss
+    out[L.OP_FRICTION_BRAKE_POWER] = brake * wheel_speed_rad_s
+    out[L.OP_UNMET_POWER] = deficit * wheel_speed_rad_s
+    out[L.OP_TORQUE_LIMITED] = limited
+    out[L.OP_OVERSPEED] = 1.0 if w_m > p[L.M_MAX_SPEED] * _SPEED_TOL else 0.0
+    out[L.OP_PINION_TORQUE] = t_p
+    out[L.OP_ROTOR_POWER] = p_rotor
+    out[L.OP_MOTOR_TORQUE_MAX] = t_hi
+    out[L.OP_MOTOR_TORQUE_MIN] = t_lo_envelope
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -408,18 +354,18 @@ def interval_ramp_rows(
     """
     n = time_out.shape[0]
     step_frac = 1.0 / (n - 1)
-    rate_max = c[R_RATE_MAX]
-    tau = c[R_RATIO_TIME_CONSTANT]
+    rate_max = c[L.R_RATE_MAX]
+    tau = c[L.R_RATIO_TIME_CONSTANT]
     cmd = ratio_command_for(ratio_start, ratio_end, dt_s, rate_max, tau)
     standstill = v_start_mps == 0.0 and v_end_mps == 0.0
-    steady = c[R_INERTIAL_MASS] * accel_mps2 + c[R_WEIGHT] * (
-        c[R_ROLLING] * math.cos(grade_rad) + math.sin(grade_rad)
+    steady = c[L.R_INERTIAL_MASS] * accel_mps2 + c[L.R_WEIGHT] * (
+        c[L.R_ROLLING] * math.cos(grade_rad) + math.sin(grade_rad)
     )
-    r_w = c[R_WHEEL_RADIUS]
-    fixed = c[R_FIXED_RATIO]
-    aero = c[R_AERO]
+    r_w = c[L.R_WHEEL_RADIUS]
+    fixed = c[L.R_FIXED_RATIO]
+    aero = c[L.R_AERO]
     ratio_profile(ratio_start, ratio_end, dt_s, rate_max, tau, ratio_out)
-    for j in range(N_ENERGY):
+    for j in range(L.N_ENERGY):
         energy_out[j] = 0.0
     v_prev = 0.0  # the previous breakpoint's vehicle speed, road force and motor speed
     f_prev = 0.0
@@ -442,13 +388,13 @@ def interval_ramp_rows(
             seg_force = 0.0 if standstill else f_prev + aero * (v_mid * v_mid - v_prev * v_prev)
             seg = seg_rows[k - 1]
             operating_point(v_mid / r_w, seg_force * r_w, r_mid, (wk - w_prev) / h, p, seg)
-            for j in range(len(ENERGY_POWER_COLUMNS)):
-                energy_out[j] += seg[ENERGY_POWER_COLUMNS[j]] * h
-            pe = seg[OP_ELECTRICAL_POWER] * h
+            for j in range(len(L.ENERGY_POWER_COLUMNS)):
+                energy_out[j] += seg[L.ENERGY_POWER_COLUMNS[j]] * h
+            pe = seg[L.OP_ELECTRICAL_POWER] * h
             if pe > 0.0:
-                energy_out[E_ELECTRICAL_DRAWN] += pe
+                energy_out[L.E_ELECTRICAL_DRAWN] += pe
             else:
-                energy_out[E_ELECTRICAL_REGENERATED] -= pe
+                energy_out[L.E_ELECTRICAL_REGENERATED] -= pe
         v_prev = vk
         f_prev = fk
         w_prev = wk

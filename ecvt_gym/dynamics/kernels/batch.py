@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .._layout import N_STATE, ST_FINAL_PHASE, STATUS_OK
+from .. import _layout as L
 from .stretch import integrate_stretch
 
 
@@ -78,19 +78,19 @@ def sweep_branches(
     :param out_status: int64 (n_points,) kernel status per point (STATUS_NOT_RUN until integrated).
     """
     for j in prange(branch_points.shape[0]):
-        state = np.empty(N_STATE)
-        no_trajectory = np.empty((0, N_STATE))
+        state = np.empty(L.N_STATE)
+        no_trajectory = np.empty((0, L.N_STATE))
         no_trajectory_time = np.empty(0)
         for c in range(col_start[j], col_end[j]):
             point = branch_points[j, c]
             if point < 0:
                 continue
             if continuation and branch_valid[j] == 1:
-                for i in range(N_STATE):
+                for i in range(L.N_STATE):
                     state[i] = branch_states[j, i]
                 phase = branch_phases[j]
             else:
-                for i in range(N_STATE):
+                for i in range(L.N_STATE):
                     state[i] = initial_states[point, i]
                 phase = initial_phase
             status = integrate_stretch(
@@ -114,10 +114,10 @@ def sweep_branches(
                 out_stats[point],
             )
             out_status[point] = status
-            if status == STATUS_OK:
-                for i in range(N_STATE):
+            if status == L.STATUS_OK:
+                for i in range(L.N_STATE):
                     branch_states[j, i] = state[i]
-                final_phase = out_stats[point, ST_FINAL_PHASE]
+                final_phase = out_stats[point, L.ST_FINAL_PHASE]
                 # keep the carried phase small (only its fractional part matters) without moving the section
                 branch_phases[j] = final_phase - math.floor(final_phase - initial_phase)
                 branch_valid[j] = 1

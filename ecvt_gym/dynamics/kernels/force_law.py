@@ -55,53 +55,7 @@ import math
 from numba import njit
 
 from ...gear._mesh_stiffness_kernel import phase_cell
-from .._layout import (
-    EXC_HALF_BACKLASH,
-    EXC_HALF_BACKLASH_RATE,
-    EXC_STE,
-    EXC_STE_RATE,
-    P_C_MESH,
-    P_C_Y_G,
-    P_C_Y_P,
-    P_C_Z_G,
-    P_C_Z_P,
-    P_COS_BETA_B,
-    P_EXCITATION_CYCLES,
-    P_GAP_DAMPING,
-    P_HALF_BACKLASH,
-    P_K_Y_G,
-    P_K_Y_P,
-    P_K_Z_G,
-    P_K_Z_P,
-    P_SIN_BETA_B,
-    P_STE_AMPLITUDE,
-    P_STE_PHASE,
-    S_V_X,
-    S_V_Y_G,
-    S_V_Y_P,
-    S_V_Z_G,
-    S_V_Z_P,
-    S_X,
-    S_Y_G,
-    S_Y_P,
-    S_Z_G,
-    S_Z_P,
-    STAGE_DT_DPHASE,
-    STAGE_FORCE_X,
-    STAGE_HALF_BACKLASH,
-    STAGE_HALF_BACKLASH_RATE,
-    STAGE_K_COAST,
-    STAGE_K_DRIVE,
-    STAGE_Q_E,
-    STAGE_Q_G,
-    STAGE_Q_P,
-    STAGE_STE,
-    STAGE_STE_RATE,
-    ZONE_APART,
-    ZONE_AUTO,
-    ZONE_BACK,
-    ZONE_DRIVE,
-)
+from .. import _layout as L
 
 TWO_PI = 2.0 * math.pi
 
@@ -114,7 +68,7 @@ def mesh_deflection(s, ste_m, cos_beta_b, sin_beta_b):
     Linear in ``s``: on the derivative of the state per mesh cycle, with the STE's rate per cycle, it gives
     d(delta)/d(phase).  Inlined (a call in the step loop would cost it about half its speed).
     """
-    return (s[S_X] + s[S_Z_P] - s[S_Z_G]) * cos_beta_b + (s[S_Y_P] - s[S_Y_G]) * sin_beta_b - ste_m
+    return (s[L.S_X] + s[L.S_Z_P] - s[L.S_Z_G]) * cos_beta_b + (s[L.S_Y_P] - s[L.S_Y_G]) * sin_beta_b - ste_m
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -126,19 +80,19 @@ def excitation_at(phase, p, excitation):
         ``P_EXCITATION_CYCLES = 0`` (any shape, not read) the sinusoid of ``P_STE_AMPLITUDE``,
         ``P_STE_PHASE`` and the constant ``P_HALF_BACKLASH``.
     """
-    n_cycles = p[P_EXCITATION_CYCLES]
+    n_cycles = p[L.P_EXCITATION_CYCLES]
     if n_cycles == 0.0:
-        angle = TWO_PI * phase + p[P_STE_PHASE]
-        amp = p[P_STE_AMPLITUDE]
-        return amp * math.sin(angle), amp * TWO_PI * math.cos(angle), p[P_HALF_BACKLASH], 0.0
+        angle = TWO_PI * phase + p[L.P_STE_PHASE]
+        amp = p[L.P_STE_AMPLITUDE]
+        return amp * math.sin(angle), amp * TWO_PI * math.cos(angle), p[L.P_HALF_BACKLASH], 0.0
     j0, j1, fp = phase_cell(phase / n_cycles, excitation.shape[1], False)
     gp = 1.0 - fp
     return (
-        gp * excitation[EXC_STE, j0] + fp * excitation[EXC_STE, j1],
-        gp * excitation[EXC_STE_RATE, j0] + fp * excitation[EXC_STE_RATE, j1],
-        p[P_HALF_BACKLASH]
-        + (gp * excitation[EXC_HALF_BACKLASH, j0] + fp * excitation[EXC_HALF_BACKLASH, j1]),
-        gp * excitation[EXC_HALF_BACKLASH_RATE, j0] + fp * excitation[EXC_HALF_BACKLASH_RATE, j1],
+        gp * excitation[L.EXC_STE, j0] + fp * excitation[L.EXC_STE, j1],
+        gp * excitation[L.EXC_STE_RATE, j0] + fp * excitation[L.EXC_STE_RATE, j1],
+        p[L.P_HALF_BACKLASH]
+        + (gp * excitation[L.EXC_HALF_BACKLASH, j0] + fp * excitation[L.EXC_HALF_BACKLASH, j1]),
+        gp * excitation[L.EXC_HALF_BACKLASH_RATE, j0] + fp * excitation[L.EXC_HALF_BACKLASH_RATE, j1],
     )
 
 
@@ -147,7 +101,7 @@ def mesh_deflection_at_phase(s, phase, p, excitation):
     """Mesh deflection delta (m) of state ``s`` at mesh ``phase`` (cycles) and the half backlash b (m) there,
     the STE and b from :func:`excitation_at`."""
     e, _, b, _ = excitation_at(phase, p, excitation)
-    return mesh_deflection(s, e, p[P_COS_BETA_B], p[P_SIN_BETA_B]), b
+    return mesh_deflection(s, e, p[L.P_COS_BETA_B], p[L.P_SIN_BETA_B]), b
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -155,10 +109,10 @@ def contact_zone(delta, half_backlash):
     """Contact zone of a mesh deflection: ``ZONE_DRIVE`` (delta > b), ``ZONE_BACK`` (delta < -b), else
     ``ZONE_APART``."""
     if delta > half_backlash:
-        return ZONE_DRIVE
+        return L.ZONE_DRIVE
     if delta < -half_backlash:
-        return ZONE_BACK
-    return ZONE_APART
+        return L.ZONE_BACK
+    return L.ZONE_APART
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -176,18 +130,18 @@ def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     :param zone_lock: as in :func:`rhs_stage`.
     :return: ``(f_normal, f_delta)``.
     """
-    if zone_lock == ZONE_AUTO:
+    if zone_lock == L.ZONE_AUTO:
         f_delta = delta - min(max(delta, -b), b)
-        damping_share = 1.0 if f_delta != 0.0 else p[P_GAP_DAMPING]
+        damping_share = 1.0 if f_delta != 0.0 else p[L.P_GAP_DAMPING]
         side = 1.0 if delta > 0.0 else -1.0
         approach_rate = delta_rate - (side * b_rate if f_delta != 0.0 else 0.0)
         k_mesh = k_coast if delta < 0.0 else k_drive
-    elif zone_lock == ZONE_DRIVE:
+    elif zone_lock == L.ZONE_DRIVE:
         f_delta = delta - b
         approach_rate = delta_rate - b_rate
         damping_share = 1.0
         k_mesh = k_drive
-    elif zone_lock == ZONE_BACK:
+    elif zone_lock == L.ZONE_BACK:
         f_delta = delta + b
         approach_rate = delta_rate + b_rate
         damping_share = 1.0
@@ -195,9 +149,9 @@ def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     else:
         f_delta = 0.0
         approach_rate = delta_rate
-        damping_share = p[P_GAP_DAMPING]
+        damping_share = p[L.P_GAP_DAMPING]
         k_mesh = k_drive
-    return k_mesh * f_delta + p[P_C_MESH] * approach_rate * damping_share, f_delta
+    return k_mesh * f_delta + p[L.P_C_MESH] * approach_rate * damping_share, f_delta
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -205,8 +159,8 @@ def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
     """d(delta)/dt (m/s) of state ``s`` with the STE rate ``ste_rate_m_s`` (m/s): the projection of
     :func:`mesh_deflection` on the velocities."""
     return (
-        (s[S_V_X] + s[S_V_Z_P] - s[S_V_Z_G]) * cos_beta_b
-        + (s[S_V_Y_P] - s[S_V_Y_G]) * sin_beta_b
+        (s[L.S_V_X] + s[L.S_V_Z_P] - s[L.S_V_Z_G]) * cos_beta_b
+        + (s[L.S_V_Y_P] - s[L.S_V_Y_G]) * sin_beta_b
         - ste_rate_m_s
     )
 
@@ -214,17 +168,17 @@ def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
 @njit(cache=True, nogil=True, error_model="numpy")
 def mesh_force(s, stage, o, p, zone_lock):
     """:func:`contact_force` ``(F_n, f(delta))`` of state ``s`` with the stage block at ``stage[o]``."""
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    delta = mesh_deflection(s, stage[o + STAGE_STE], cb, sb)
-    delta_rate = mesh_deflection_rate(s, stage[o + STAGE_STE_RATE], cb, sb)
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    delta = mesh_deflection(s, stage[o + L.STAGE_STE], cb, sb)
+    delta_rate = mesh_deflection_rate(s, stage[o + L.STAGE_STE_RATE], cb, sb)
     return contact_force(
         delta,
         delta_rate,
-        stage[o + STAGE_K_DRIVE],
-        stage[o + STAGE_K_COAST],
-        stage[o + STAGE_HALF_BACKLASH],
-        stage[o + STAGE_HALF_BACKLASH_RATE],
+        stage[o + L.STAGE_K_DRIVE],
+        stage[o + L.STAGE_K_COAST],
+        stage[o + L.STAGE_HALF_BACKLASH],
+        stage[o + L.STAGE_HALF_BACKLASH_RATE],
         p,
         zone_lock,
     )
@@ -247,22 +201,22 @@ def rhs_stage(s, stage, o, p, zone_lock, ds):
     :param ds: float64 (N_STATE,) output.
     """
     f_normal, _ = mesh_force(s, stage, o, p, zone_lock)
-    dt_dphase = stage[o + STAGE_DT_DPHASE]
-    q_p = stage[o + STAGE_Q_P]
-    q_g = stage[o + STAGE_Q_G]
-    q_e = stage[o + STAGE_Q_E]
-    force_x = stage[o + STAGE_FORCE_X]
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
+    dt_dphase = stage[o + L.STAGE_DT_DPHASE]
+    q_p = stage[o + L.STAGE_Q_P]
+    q_g = stage[o + L.STAGE_Q_G]
+    q_e = stage[o + L.STAGE_Q_E]
+    force_x = stage[o + L.STAGE_FORCE_X]
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
     f_axial = f_normal * sb
     f_loa = f_normal * cb
-    ds[S_Y_P] = s[S_V_Y_P] * dt_dphase
-    ds[S_Z_P] = s[S_V_Z_P] * dt_dphase
-    ds[S_Y_G] = s[S_V_Y_G] * dt_dphase
-    ds[S_Z_G] = s[S_V_Z_G] * dt_dphase
-    ds[S_X] = s[S_V_X] * dt_dphase
-    ds[S_V_Y_P] = (-f_axial - p[P_C_Y_P] * s[S_V_Y_P] - p[P_K_Y_P] * s[S_Y_P]) * q_p
-    ds[S_V_Z_P] = (-f_loa - p[P_C_Z_P] * s[S_V_Z_P] - p[P_K_Z_P] * s[S_Z_P]) * q_p
-    ds[S_V_Y_G] = (f_axial - p[P_C_Y_G] * s[S_V_Y_G] - p[P_K_Y_G] * s[S_Y_G]) * q_g
-    ds[S_V_Z_G] = (f_loa - p[P_C_Z_G] * s[S_V_Z_G] - p[P_K_Z_G] * s[S_Z_G]) * q_g
-    ds[S_V_X] = (force_x - f_loa) * q_e
+    ds[L.S_Y_P] = s[L.S_V_Y_P] * dt_dphase
+    ds[L.S_Z_P] = s[L.S_V_Z_P] * dt_dphase
+    ds[L.S_Y_G] = s[L.S_V_Y_G] * dt_dphase
+    ds[L.S_Z_G] = s[L.S_V_Z_G] * dt_dphase
+    ds[L.S_X] = s[L.S_V_X] * dt_dphase
+    ds[L.S_V_Y_P] = (-f_axial - p[L.P_C_Y_P] * s[L.S_V_Y_P] - p[L.P_K_Y_P] * s[L.S_Y_P]) * q_p
+    ds[L.S_V_Z_P] = (-f_loa - p[L.P_C_Z_P] * s[L.S_V_Z_P] - p[L.P_K_Z_P] * s[L.S_Z_P]) * q_p
+    ds[L.S_V_Y_G] = (f_axial - p[L.P_C_Y_G] * s[L.S_V_Y_G] - p[L.P_K_Y_G] * s[L.S_Y_G]) * q_g
+    ds[L.S_V_Z_G] = (f_loa - p[L.P_C_Z_G] * s[L.S_V_Z_G] - p[L.P_K_Z_G] * s[L.S_Z_G]) * q_g
+    ds[L.S_V_X] = (force_x - f_loa) * q_e

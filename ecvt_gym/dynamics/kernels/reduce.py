@@ -14,26 +14,7 @@ import math
 
 from numba import njit
 
-from .._layout import (
-    ST_CONTACT_DEFLECTION_MAX,
-    ST_CONTACT_DEFLECTION_MIN,
-    ST_CONTACT_DEFLECTION_SQSUM,
-    ST_CONTACT_DEFLECTION_SUM,
-    ST_DTE_MAX,
-    ST_DTE_MIN,
-    ST_DTE_SHIFT,
-    ST_DTE_SQSUM,
-    ST_DTE_SUM,
-    ST_LYAP_LOG_SUM,
-    ST_LYAP_TIME,
-    ST_MESH_FORCE_MAX,
-    ST_MESH_FORCE_MIN,
-    ST_MESH_FORCE_SUM,
-    ST_N_BACK,
-    ST_N_SAMPLES,
-    ST_N_SEPARATED,
-    ST_STATIC_FORCE_SUM,
-)
+from .. import _layout as L
 
 #: columns of the reduced row
 N_REDUCED = 16
@@ -44,28 +25,28 @@ def reduce_statistics(stats, out):
     """Reduce every row of ``stats`` (n, N_STAT) into the same row of ``out`` (n, N_REDUCED)."""
     for i in range(stats.shape[0]):
         st = stats[i]
-        n = st[ST_N_SAMPLES]
-        mean_shift = st[ST_DTE_SUM] / n
-        out[i, 0] = st[ST_DTE_SHIFT] + mean_shift
-        out[i, 1] = math.sqrt(max(st[ST_DTE_SQSUM] / n - mean_shift * mean_shift, 0.0))
-        out[i, 2] = st[ST_DTE_MIN]
-        out[i, 3] = st[ST_DTE_MAX]
-        out[i, 4] = st[ST_N_SEPARATED] / n
-        out[i, 5] = st[ST_N_BACK] / n
-        defl_mean = st[ST_CONTACT_DEFLECTION_SUM] / n
+        n = st[L.ST_N_SAMPLES]
+        mean_shift = st[L.ST_DTE_SUM] / n
+        out[i, 0] = st[L.ST_DTE_SHIFT] + mean_shift
+        out[i, 1] = math.sqrt(max(st[L.ST_DTE_SQSUM] / n - mean_shift * mean_shift, 0.0))
+        out[i, 2] = st[L.ST_DTE_MIN]
+        out[i, 3] = st[L.ST_DTE_MAX]
+        out[i, 4] = st[L.ST_N_SEPARATED] / n
+        out[i, 5] = st[L.ST_N_BACK] / n
+        defl_mean = st[L.ST_CONTACT_DEFLECTION_SUM] / n
         out[i, 6] = defl_mean
-        out[i, 7] = math.sqrt(max(st[ST_CONTACT_DEFLECTION_SQSUM] / n - defl_mean * defl_mean, 0.0))
-        out[i, 8] = st[ST_CONTACT_DEFLECTION_MIN]
-        out[i, 9] = st[ST_CONTACT_DEFLECTION_MAX]
-        out[i, 10] = st[ST_MESH_FORCE_SUM] / n
-        force_min = st[ST_MESH_FORCE_MIN]
-        force_max = st[ST_MESH_FORCE_MAX]
+        out[i, 7] = math.sqrt(max(st[L.ST_CONTACT_DEFLECTION_SQSUM] / n - defl_mean * defl_mean, 0.0))
+        out[i, 8] = st[L.ST_CONTACT_DEFLECTION_MIN]
+        out[i, 9] = st[L.ST_CONTACT_DEFLECTION_MAX]
+        out[i, 10] = st[L.ST_MESH_FORCE_SUM] / n
+        force_min = st[L.ST_MESH_FORCE_MIN]
+        force_max = st[L.ST_MESH_FORCE_MAX]
         out[i, 11] = force_min
         out[i, 12] = force_max
-        static_force = st[ST_STATIC_FORCE_SUM] / n
+        static_force = st[L.ST_STATIC_FORCE_SUM] / n
         out[i, 13] = static_force
         if static_force != 0.0:
             out[i, 14] = max(force_max / static_force, force_min / static_force)
         else:
             out[i, 14] = math.nan
-        out[i, 15] = st[ST_LYAP_LOG_SUM] / st[ST_LYAP_TIME]
+        out[i, 15] = st[L.ST_LYAP_LOG_SUM] / st[L.ST_LYAP_TIME]

@@ -37,35 +37,7 @@ import math
 from numba import njit
 
 from ...gear._mesh_stiffness_kernel import phase_cell, torque_coordinate
-from .._layout import (
-    N_SPLIT_BLOCKS,
-    N_STAGE_VALUES,
-    P_BASE_RADIUS_P,
-    P_EXCITATION_CYCLES,
-    P_TEETH_P,
-    PERIOD_DT_DPHASE,
-    PERIOD_F_MESH,
-    PERIOD_FORCE_X,
-    PERIOD_INV_M_E,
-    PERIOD_INV_M_G,
-    PERIOD_INV_M_P,
-    PERIOD_Q_E,
-    PERIOD_Q_G,
-    PERIOD_Q_P,
-    PERIOD_SPEED_CONSTANT,
-    PERIOD_TORQUE_CONSTANT,
-    STAGE_DT_DPHASE,
-    STAGE_FORCE_X,
-    STAGE_HALF_BACKLASH,
-    STAGE_HALF_BACKLASH_RATE,
-    STAGE_K_COAST,
-    STAGE_K_DRIVE,
-    STAGE_Q_E,
-    STAGE_Q_G,
-    STAGE_Q_P,
-    STAGE_STE,
-    STAGE_STE_RATE,
-)
+from .. import _layout as L
 from .force_law import excitation_at
 
 
@@ -165,7 +137,7 @@ def tabulate_ste_grid(phase0, n_steps, p, excitation, grid_ste):
     mesh cycle gets its last column copied from the first (the same point one period on)."""
     half = 0.5 / n_steps
     n = 2 * n_steps
-    last = n if p[P_EXCITATION_CYCLES] > 1.0 else n - 1
+    last = n if p[L.P_EXCITATION_CYCLES] > 1.0 else n - 1
     for m in range(last + 1):
         e, e_rate, b, b_rate = excitation_at(phase0 + m * half, p, excitation)
         grid_ste[0, m] = e
@@ -209,22 +181,22 @@ def set_period_values(period_values, p, speed_bp_rpm, torque_bp_nm, fraction_a, 
     Returns the |torque| the stiffness grid must hold (or -1.0 when the torque ramps over the period).
     """
     if constant_over(speed_bp_rpm, fraction_a, fraction_b):
-        f_mesh = p[P_TEETH_P] * ramp_value(speed_bp_rpm, fraction_a) / 60.0
+        f_mesh = p[L.P_TEETH_P] * ramp_value(speed_bp_rpm, fraction_a) / 60.0
         dt_dphase = 1.0 / f_mesh
-        period_values[PERIOD_SPEED_CONSTANT] = 1.0
-        period_values[PERIOD_F_MESH] = f_mesh
-        period_values[PERIOD_DT_DPHASE] = dt_dphase
-        period_values[PERIOD_Q_P] = dt_dphase * period_values[PERIOD_INV_M_P]
-        period_values[PERIOD_Q_G] = dt_dphase * period_values[PERIOD_INV_M_G]
-        period_values[PERIOD_Q_E] = dt_dphase * period_values[PERIOD_INV_M_E]
+        period_values[L.PERIOD_SPEED_CONSTANT] = 1.0
+        period_values[L.PERIOD_F_MESH] = f_mesh
+        period_values[L.PERIOD_DT_DPHASE] = dt_dphase
+        period_values[L.PERIOD_Q_P] = dt_dphase * period_values[L.PERIOD_INV_M_P]
+        period_values[L.PERIOD_Q_G] = dt_dphase * period_values[L.PERIOD_INV_M_G]
+        period_values[L.PERIOD_Q_E] = dt_dphase * period_values[L.PERIOD_INV_M_E]
     else:
-        period_values[PERIOD_SPEED_CONSTANT] = 0.0
+        period_values[L.PERIOD_SPEED_CONSTANT] = 0.0
     if constant_over(torque_bp_nm, fraction_a, fraction_b):
         torque_nm = ramp_value(torque_bp_nm, fraction_a)
-        period_values[PERIOD_TORQUE_CONSTANT] = 1.0
-        period_values[PERIOD_FORCE_X] = torque_nm / p[P_BASE_RADIUS_P]
+        period_values[L.PERIOD_TORQUE_CONSTANT] = 1.0
+        period_values[L.PERIOD_FORCE_X] = torque_nm / p[L.P_BASE_RADIUS_P]
         return abs(torque_nm)
-    period_values[PERIOD_TORQUE_CONSTANT] = 0.0
+    period_values[L.PERIOD_TORQUE_CONSTANT] = 0.0
     return -1.0
 
 
@@ -232,23 +204,23 @@ def set_period_values(period_values, p, speed_bp_rpm, torque_bp_nm, fraction_a, 
 def stage_constants(stage, period_values):
     """The speed and torque entries of the three stage blocks, for a period at constant speed and torque."""
     for k in range(3):
-        o = k * N_STAGE_VALUES
-        stage[o + STAGE_DT_DPHASE] = period_values[PERIOD_DT_DPHASE]
-        stage[o + STAGE_Q_P] = period_values[PERIOD_Q_P]
-        stage[o + STAGE_Q_G] = period_values[PERIOD_Q_G]
-        stage[o + STAGE_Q_E] = period_values[PERIOD_Q_E]
-        stage[o + STAGE_FORCE_X] = period_values[PERIOD_FORCE_X]
+        o = k * L.N_STAGE_VALUES
+        stage[o + L.STAGE_DT_DPHASE] = period_values[L.PERIOD_DT_DPHASE]
+        stage[o + L.STAGE_Q_P] = period_values[L.PERIOD_Q_P]
+        stage[o + L.STAGE_Q_G] = period_values[L.PERIOD_Q_G]
+        stage[o + L.STAGE_Q_E] = period_values[L.PERIOD_Q_E]
+        stage[o + L.STAGE_FORCE_X] = period_values[L.PERIOD_FORCE_X]
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _grid_stage(stage, o, m, mk, f_mesh, grid_ste, grid_k):
     """Phase entries of stage block ``o`` from excitation column ``m`` and stiffness column ``mk``."""
-    stage[o + STAGE_STE] = grid_ste[0, m]
-    stage[o + STAGE_STE_RATE] = grid_ste[1, m] * f_mesh
-    stage[o + STAGE_HALF_BACKLASH] = grid_ste[2, m]
-    stage[o + STAGE_HALF_BACKLASH_RATE] = grid_ste[3, m] * f_mesh
-    stage[o + STAGE_K_DRIVE] = grid_k[0, mk]
-    stage[o + STAGE_K_COAST] = grid_k[1, mk]
+    stage[o + L.STAGE_STE] = grid_ste[0, m]
+    stage[o + L.STAGE_STE_RATE] = grid_ste[1, m] * f_mesh
+    stage[o + L.STAGE_HALF_BACKLASH] = grid_ste[2, m]
+    stage[o + L.STAGE_HALF_BACKLASH_RATE] = grid_ste[3, m] * f_mesh
+    stage[o + L.STAGE_K_DRIVE] = grid_k[0, mk]
+    stage[o + L.STAGE_K_COAST] = grid_k[1, mk]
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -263,8 +235,8 @@ def stage_inputs_constant(stage, j, n_steps, f_mesh, grid_ste, grid_k):
     m2 = m0 + 2
     mk2 = m2 if m2 < 2 * n_steps else 0
     _grid_stage(stage, 0, m0, m0, f_mesh, grid_ste, grid_k)
-    _grid_stage(stage, N_STAGE_VALUES, m0 + 1, m0 + 1, f_mesh, grid_ste, grid_k)
-    _grid_stage(stage, 2 * N_STAGE_VALUES, m2, mk2, f_mesh, grid_ste, grid_k)
+    _grid_stage(stage, L.N_STAGE_VALUES, m0 + 1, m0 + 1, f_mesh, grid_ste, grid_k)
+    _grid_stage(stage, 2 * L.N_STAGE_VALUES, m2, mk2, f_mesh, grid_ste, grid_k)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -298,27 +270,27 @@ def tabulate_period_stages(
         k = q - 2 * j
         fraction = (step_a + j) * inv_span + 0.5 * k * inv_span
         ph = phase0 + (step_a + j) * h + 0.5 * k * h
-        o = q * N_STAGE_VALUES
-        period_stage[o + STAGE_STE] = grid_ste[0, q]
-        if period_values[PERIOD_SPEED_CONSTANT] != 0.0:
-            f_mesh = period_values[PERIOD_F_MESH]
-            dt_dphase = period_values[PERIOD_DT_DPHASE]
+        o = q * L.N_STAGE_VALUES
+        period_stage[o + L.STAGE_STE] = grid_ste[0, q]
+        if period_values[L.PERIOD_SPEED_CONSTANT] != 0.0:
+            f_mesh = period_values[L.PERIOD_F_MESH]
+            dt_dphase = period_values[L.PERIOD_DT_DPHASE]
         else:
-            f_mesh = p[P_TEETH_P] * ramp_value(speed_bp_rpm, fraction) / 60.0
+            f_mesh = p[L.P_TEETH_P] * ramp_value(speed_bp_rpm, fraction) / 60.0
             dt_dphase = 1.0 / f_mesh
-        period_stage[o + STAGE_STE_RATE] = grid_ste[1, q] * f_mesh
-        period_stage[o + STAGE_HALF_BACKLASH] = grid_ste[2, q]
-        period_stage[o + STAGE_HALF_BACKLASH_RATE] = grid_ste[3, q] * f_mesh
-        period_stage[o + STAGE_DT_DPHASE] = dt_dphase
-        period_stage[o + STAGE_Q_P] = dt_dphase * period_values[PERIOD_INV_M_P]
-        period_stage[o + STAGE_Q_G] = dt_dphase * period_values[PERIOD_INV_M_G]
-        period_stage[o + STAGE_Q_E] = dt_dphase * period_values[PERIOD_INV_M_E]
+        period_stage[o + L.STAGE_STE_RATE] = grid_ste[1, q] * f_mesh
+        period_stage[o + L.STAGE_HALF_BACKLASH] = grid_ste[2, q]
+        period_stage[o + L.STAGE_HALF_BACKLASH_RATE] = grid_ste[3, q] * f_mesh
+        period_stage[o + L.STAGE_DT_DPHASE] = dt_dphase
+        period_stage[o + L.STAGE_Q_P] = dt_dphase * period_values[L.PERIOD_INV_M_P]
+        period_stage[o + L.STAGE_Q_G] = dt_dphase * period_values[L.PERIOD_INV_M_G]
+        period_stage[o + L.STAGE_Q_E] = dt_dphase * period_values[L.PERIOD_INV_M_E]
         torque_nm = ramp_value(torque_bp_nm, fraction)
         i0, ft = torque_coordinate(ln_torque_grid, abs(torque_nm))
         k_drive, k_coast = flank_pair(table, table.shape[1] // 2, i0, ft, ph)
-        period_stage[o + STAGE_K_DRIVE] = k_drive
-        period_stage[o + STAGE_K_COAST] = k_coast
-        period_stage[o + STAGE_FORCE_X] = torque_nm / p[P_BASE_RADIUS_P]
+        period_stage[o + L.STAGE_K_DRIVE] = k_drive
+        period_stage[o + L.STAGE_K_COAST] = k_coast
+        period_stage[o + L.STAGE_FORCE_X] = torque_nm / p[L.P_BASE_RADIUS_P]
 
 
 # a call, not inlined: only the rare split step forms blocks on the fly (compile time, not speed)
@@ -336,7 +308,7 @@ def stage_block_at(
     :param inv_masses: the ``period_values`` array (``PERIOD_INV_M_*`` entries used).
     """
     e, e_rate, b, b_rate = excitation_at(phase, p, excitation)
-    f_mesh = p[P_TEETH_P] * ramp_value(speed_bp_rpm, fraction) / 60.0
+    f_mesh = p[L.P_TEETH_P] * ramp_value(speed_bp_rpm, fraction) / 60.0
     dt_dphase = 1.0 / f_mesh
     torque_nm = ramp_value(torque_bp_nm, fraction)
     i0 = 0
@@ -344,17 +316,17 @@ def stage_block_at(
     if table.shape[0] > 1:
         i0, ft = torque_coordinate(ln_torque_grid, abs(torque_nm))
     k_drive, k_coast = flank_pair(table, table.shape[1] // 2, i0, ft, phase)
-    out[o + STAGE_STE] = e
-    out[o + STAGE_STE_RATE] = e_rate * f_mesh
-    out[o + STAGE_HALF_BACKLASH] = b
-    out[o + STAGE_HALF_BACKLASH_RATE] = b_rate * f_mesh
-    out[o + STAGE_K_DRIVE] = k_drive
-    out[o + STAGE_K_COAST] = k_coast
-    out[o + STAGE_DT_DPHASE] = dt_dphase
-    out[o + STAGE_Q_P] = dt_dphase * inv_masses[PERIOD_INV_M_P]
-    out[o + STAGE_Q_G] = dt_dphase * inv_masses[PERIOD_INV_M_G]
-    out[o + STAGE_Q_E] = dt_dphase * inv_masses[PERIOD_INV_M_E]
-    out[o + STAGE_FORCE_X] = torque_nm / p[P_BASE_RADIUS_P]
+    out[o + L.STAGE_STE] = e
+    out[o + L.STAGE_STE_RATE] = e_rate * f_mesh
+    out[o + L.STAGE_HALF_BACKLASH] = b
+    out[o + L.STAGE_HALF_BACKLASH_RATE] = b_rate * f_mesh
+    out[o + L.STAGE_K_DRIVE] = k_drive
+    out[o + L.STAGE_K_COAST] = k_coast
+    out[o + L.STAGE_DT_DPHASE] = dt_dphase
+    out[o + L.STAGE_Q_P] = dt_dphase * inv_masses[L.PERIOD_INV_M_P]
+    out[o + L.STAGE_Q_G] = dt_dphase * inv_masses[L.PERIOD_INV_M_G]
+    out[o + L.STAGE_Q_E] = dt_dphase * inv_masses[L.PERIOD_INV_M_E]
+    out[o + L.STAGE_FORCE_X] = torque_nm / p[L.P_BASE_RADIUS_P]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -362,4 +334,4 @@ def stage_work_length(n_steps):
     """Length of the ``stage_work`` array of ``integrate_stretch`` for ``n_steps`` steps per period:
     the current step's 3 stage blocks, a ramped period's ``2 n_steps + 1`` and an event split's
     ``N_SPLIT_BLOCKS``."""
-    return (2 * n_steps + 4 + N_SPLIT_BLOCKS) * N_STAGE_VALUES
+    return (2 * n_steps + 4 + L.N_SPLIT_BLOCKS) * L.N_STAGE_VALUES

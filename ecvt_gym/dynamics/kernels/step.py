@@ -22,26 +22,7 @@ import math
 
 from numba import njit
 
-from .._layout import (
-    N_STAGE_VALUES,
-    N_STATE,
-    P_COS_BETA_B,
-    P_SIN_BETA_B,
-    S_V_X,
-    S_V_Y_G,
-    S_V_Y_P,
-    S_V_Z_G,
-    S_V_Z_P,
-    STAGE_DT_DPHASE,
-    STAGE_HALF_BACKLASH,
-    STAGE_HALF_BACKLASH_RATE,
-    STAGE_STE,
-    STAGE_STE_RATE,
-    ZONE_APART,
-    ZONE_AUTO,
-    ZONE_BACK,
-    ZONE_DRIVE,
-)
+from .. import _layout as L
 from .force_law import contact_zone, mesh_deflection, rhs_stage
 from .stages import stage_block_at
 
@@ -56,24 +37,24 @@ def rk4_step_stages(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp):
     """
     half = 0.5 * h
     rhs_stage(s, stage, o0, p, zone_lock, k1)
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         tmp[i] = s[i] + half * k1[i]
-    o = o0 + N_STAGE_VALUES
+    o = o0 + L.N_STAGE_VALUES
     rhs_stage(tmp, stage, o, p, zone_lock, k2)
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         tmp[i] = s[i] + half * k2[i]
     rhs_stage(tmp, stage, o, p, zone_lock, k3)
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         tmp[i] = s[i] + h * k3[i]
-    o = o0 + 2 * N_STAGE_VALUES
+    o = o0 + 2 * L.N_STAGE_VALUES
     rhs_stage(tmp, stage, o, p, zone_lock, k4)
     sixth = h / 6.0
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         s[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     return sixth * (
-        stage[o0 + STAGE_DT_DPHASE]
-        + 4.0 * stage[o0 + N_STAGE_VALUES + STAGE_DT_DPHASE]
-        + stage[o + STAGE_DT_DPHASE]
+        stage[o0 + L.STAGE_DT_DPHASE]
+        + 4.0 * stage[o0 + L.N_STAGE_VALUES + L.STAGE_DT_DPHASE]
+        + stage[o + L.STAGE_DT_DPHASE]
     )
 
 
@@ -128,32 +109,32 @@ def event_crossing(s_end, ds_start, delta0, delta1, zone0, zone1, stage, o0, h, 
     :param s_end: the locked step's end state; ``ds_start``: the derivative per cycle at the step start.
     :param delta0: ``delta1``: the mesh deflection at the step's ends (m).
     """
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    o2 = o0 + 2 * N_STAGE_VALUES
-    b0 = stage[o0 + STAGE_HALF_BACKLASH]
-    b1 = stage[o2 + STAGE_HALF_BACKLASH]
-    if zone0 == ZONE_DRIVE:
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    o2 = o0 + 2 * L.N_STAGE_VALUES
+    b0 = stage[o0 + L.STAGE_HALF_BACKLASH]
+    b1 = stage[o2 + L.STAGE_HALF_BACKLASH]
+    if zone0 == L.ZONE_DRIVE:
         side = 1.0
-    elif zone0 == ZONE_BACK:
+    elif zone0 == L.ZONE_BACK:
         side = -1.0
     else:
-        side = 1.0 if zone1 == ZONE_DRIVE else -1.0
-    if zone0 == ZONE_APART or (b0 == 0.0 and b1 == 0.0):
+        side = 1.0 if zone1 == L.ZONE_DRIVE else -1.0
+    if zone0 == L.ZONE_APART or (b0 == 0.0 and b1 == 0.0):
         zone_after = zone1
     else:
-        zone_after = ZONE_APART
-    dt_dphase0 = stage[o0 + STAGE_DT_DPHASE]
-    dt_dphase1 = stage[o2 + STAGE_DT_DPHASE]
-    rate0 = mesh_deflection(ds_start, stage[o0 + STAGE_STE_RATE] * dt_dphase0, cb, sb)
+        zone_after = L.ZONE_APART
+    dt_dphase0 = stage[o0 + L.STAGE_DT_DPHASE]
+    dt_dphase1 = stage[o2 + L.STAGE_DT_DPHASE]
+    rate0 = mesh_deflection(ds_start, stage[o0 + L.STAGE_STE_RATE] * dt_dphase0, cb, sb)
     # written out: dt/dphase multiplies each term here, so the projection helper would round differently
     rate1 = (
-        (s_end[S_V_X] + s_end[S_V_Z_P] - s_end[S_V_Z_G]) * cb * dt_dphase1
-        + (s_end[S_V_Y_P] - s_end[S_V_Y_G]) * sb * dt_dphase1
-        - stage[o2 + STAGE_STE_RATE] * dt_dphase1
+        (s_end[L.S_V_X] + s_end[L.S_V_Z_P] - s_end[L.S_V_Z_G]) * cb * dt_dphase1
+        + (s_end[L.S_V_Y_P] - s_end[L.S_V_Y_G]) * sb * dt_dphase1
+        - stage[o2 + L.STAGE_STE_RATE] * dt_dphase1
     )
-    b_rate0 = stage[o0 + STAGE_HALF_BACKLASH_RATE] * dt_dphase0
-    b_rate1 = stage[o2 + STAGE_HALF_BACKLASH_RATE] * dt_dphase1
+    b_rate0 = stage[o0 + L.STAGE_HALF_BACKLASH_RATE] * dt_dphase0
+    b_rate1 = stage[o2 + L.STAGE_HALF_BACKLASH_RATE] * dt_dphase1
     theta = hermite_crossing(
         delta0 - side * b0, delta1 - side * b1, (rate0 - side * b_rate0) * h, (rate1 - side * b_rate1) * h
     )
@@ -170,15 +151,15 @@ def split_stage_blocks(stage, o0, phase, theta, h_a, h_b, fraction0, dfraction, 
         constant speed and torque).
     """
     split_table, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values, split_stage = split_args
-    for i in range(N_STAGE_VALUES):
+    for i in range(L.N_STAGE_VALUES):
         split_stage[i] = stage[o0 + i]
-        split_stage[4 * N_STAGE_VALUES + i] = stage[o0 + 2 * N_STAGE_VALUES + i]
+        split_stage[4 * L.N_STAGE_VALUES + i] = stage[o0 + 2 * L.N_STAGE_VALUES + i]
     inner_phases = (phase + 0.5 * h_a, phase + h_a, phase + h_a + 0.5 * h_b)
     inner_fractions = (theta * 0.5, theta, theta + 0.5 * (1.0 - theta))
     for q in range(3):
         stage_block_at(
             split_stage,
-            (q + 1) * N_STAGE_VALUES,
+            (q + 1) * L.N_STAGE_VALUES,
             inner_phases[q],
             fraction0 + inner_fractions[q] * dfraction,
             p,
@@ -229,12 +210,12 @@ def split_event_step(
     """
     split_stage = split_args[6]
     k1, k2, k3, k4, tmp = rk4_work
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    o2 = o0 + 2 * N_STAGE_VALUES
-    zone0 = contact_zone(delta0, stage[o0 + STAGE_HALF_BACKLASH])
-    b1 = stage[o2 + STAGE_HALF_BACKLASH]
-    e1 = stage[o2 + STAGE_STE]
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    o2 = o0 + 2 * L.N_STAGE_VALUES
+    zone0 = contact_zone(delta0, stage[o0 + L.STAGE_HALF_BACKLASH])
+    b1 = stage[o2 + L.STAGE_HALF_BACKLASH]
+    e1 = stage[o2 + L.STAGE_STE]
     zone_after = zone0
     h_a = h
     h_b = 0.0
@@ -242,19 +223,19 @@ def split_event_step(
     # kinds: 0 the trial on delta's law, 1 the trial locked on the start zone, 2 and 3 the sub-steps
     for kind in range(first_step, 4):
         if kind == 0:
-            for i in range(N_STATE):
+            for i in range(L.N_STATE):
                 start[i] = s[i]
-            zone, h_k, blocks, o_k = ZONE_AUTO, h, stage, o0
+            zone, h_k, blocks, o_k = L.ZONE_AUTO, h, stage, o0
         elif kind == 1:
-            for i in range(N_STATE):
+            for i in range(L.N_STATE):
                 s[i] = start[i]
             zone, h_k, blocks, o_k = zone0, h, stage, o0
         elif kind == 2:
-            for i in range(N_STATE):
+            for i in range(L.N_STATE):
                 s[i] = start[i]
             zone, h_k, blocks, o_k = zone0, h_a, split_stage, 0
         else:
-            zone, h_k, blocks, o_k = zone_after, h_b, split_stage, 2 * N_STAGE_VALUES
+            zone, h_k, blocks, o_k = zone_after, h_b, split_stage, 2 * L.N_STAGE_VALUES
         dt_k = rk4_step_stages(s, h_k, blocks, o_k, p, zone, k1, k2, k3, k4, tmp)
         if kind >= 2:
             dt_split += dt_k

@@ -40,69 +40,13 @@ import math
 import numpy as np
 from numba import njit
 
-from .._layout import (
-    N_DOF,
-    N_PERIOD_VALUES,
-    N_STAGE_VALUES,
-    N_STAT,
-    N_STATE,
-    P_COS_BETA_B,
-    P_DIVERGENCE_BOUND,
-    P_EXCITATION_CYCLES,
-    P_LYAP_LENGTH,
-    P_MASS_E,
-    P_MASS_G,
-    P_MASS_P,
-    P_SIN_BETA_B,
-    P_TEETH_P,
-    PERIOD_F_MESH,
-    PERIOD_INV_M_E,
-    PERIOD_INV_M_G,
-    PERIOD_INV_M_P,
-    PERIOD_SPEED_CONSTANT,
-    PERIOD_TORQUE_CONSTANT,
-    S_X,
-    ST_CONTACT_DEFLECTION_MAX,
-    ST_CONTACT_DEFLECTION_MIN,
-    ST_CONTACT_DEFLECTION_SQSUM,
-    ST_CONTACT_DEFLECTION_SUM,
-    ST_DTE_MAX,
-    ST_DTE_MIN,
-    ST_DTE_SHIFT,
-    ST_DTE_SQSUM,
-    ST_DTE_SUM,
-    ST_FINAL_PHASE,
-    ST_FINAL_TIME,
-    ST_LYAP_LOG_SUM,
-    ST_LYAP_TIME,
-    ST_MESH_FORCE_MAX,
-    ST_MESH_FORCE_MIN,
-    ST_MESH_FORCE_SUM,
-    ST_N_BACK,
-    ST_N_SAMPLES,
-    ST_N_SEPARATED,
-    ST_N_TOTAL_STEPS,
-    ST_STATIC_FORCE_SUM,
-    STAGE_FORCE_X,
-    STAGE_HALF_BACKLASH,
-    STAGE_HALF_BACKLASH_RATE,
-    STAGE_K_COAST,
-    STAGE_K_DRIVE,
-    STAGE_STE,
-    STAGE_STE_RATE,
-    STATUS_BAD_SPEED,
-    STATUS_DIVERGED,
-    STATUS_NONFINITE,
-    STATUS_OK,
-    ZONE_AUTO,
-)
+from .. import _layout as L
 from .force_law import (
     TWO_PI,
-    contact_force,
     contact_zone,
     mesh_deflection,
     mesh_deflection_at_phase,
-    mesh_deflection_rate,
+    mesh_force,
 )
 from .stages import (
     blend_torque_row,
@@ -121,22 +65,22 @@ from .step import SPLIT_FROM_START, SPLIT_FROM_TRIAL, rk4_step_stages, split_eve
 @njit(cache=True, nogil=True, error_model="numpy")
 def _state_status(s, bound):
     total = 0.0
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         total += s[i]
     if not math.isfinite(total):
-        return STATUS_NONFINITE
-    if abs(s[S_X]) > bound:
-        return STATUS_DIVERGED
-    return STATUS_OK
+        return L.STATUS_NONFINITE
+    if abs(s[L.S_X]) > bound:
+        return L.STATUS_DIVERGED
+    return L.STATUS_OK
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _lyapunov_distance(s, twin, length_m, velocity_m_s):
     d2 = 0.0
-    for i in range(N_DOF):
+    for i in range(L.N_DOF):
         d = (twin[i] - s[i]) / length_m
         d2 += d * d
-    for i in range(N_DOF, N_STATE):
+    for i in range(L.N_DOF, L.N_STATE):
         d = (twin[i] - s[i]) / velocity_m_s
         d2 += d * d
     return math.sqrt(d2)
@@ -146,7 +90,7 @@ def _lyapunov_distance(s, twin, length_m, velocity_m_s):
 def _twin_velocity_scale(p, speed_bp_rpm, fraction, length_m):
     """Velocity scale of the Lyapunov distance (m/s): the length scale times the mesh angular frequency at
     stretch ``fraction``."""
-    f_mesh = p[P_TEETH_P] * ramp_value(speed_bp_rpm, fraction) / 60.0
+    f_mesh = p[L.P_TEETH_P] * ramp_value(speed_bp_rpm, fraction) / 60.0
     return length_m * TWO_PI * f_mesh
 
 
@@ -156,10 +100,10 @@ def _seed_twin(twin, state, lyapunov_d0, length_m, velocity_m_s):
 
     :param velocity_m_s: velocity scale of the distance (:func:`_twin_velocity_scale`).
     """
-    w = lyapunov_d0 / math.sqrt(N_STATE)
-    for i in range(N_DOF):
+    w = lyapunov_d0 / math.sqrt(L.N_STATE)
+    for i in range(L.N_DOF):
         twin[i] = state[i] + w * length_m
-    for i in range(N_DOF, N_STATE):
+    for i in range(L.N_DOF, L.N_STATE):
         twin[i] = state[i] + w * velocity_m_s
 
 
@@ -186,25 +130,30 @@ def _record_step(sums, x, delta, half_backlash, dte_shift):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _store_mesh_step(mesh_steps, j, delta, state, stages, o_end, p):
+def _store_mesh_step(mesh_steps, j, state, stages, o_end, p):
     """Column ``j`` of ``mesh_steps`` (3, n_steps): the contact deflection f(delta) (m), the normal mesh force
     F_n (N) and T / r_bp (N) at the end of a recorded step, from the force law with the step end's stage
-    block ``stages[o_end]`` and mesh deflection ``delta``.  Stores, not running sums: the step loop keeps
-    no more values live (a period's sums are formed after it by :func:`_add_mesh_period`)."""
-    delta_rate = mesh_deflection_rate(state, stages[o_end + STAGE_STE_RATE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
-    force, deflection = contact_force(
-        delta,
-        delta_rate,
-        stages[o_end + STAGE_K_DRIVE],
-        stages[o_end + STAGE_K_COAST],
-        stages[o_end + STAGE_HALF_BACKLASH],
-        stages[o_end + STAGE_HALF_BACKLASH_RATE],
-        p,
-        int(ZONE_AUTO),
-    )
+    block ``stages[o_end]``.  Stores, not running sums: the step loop keeps no more values live (a period's
+    sums are formed after it by :func:`_add_mesh_period`)."""
+    force, deflection = mesh_force(state, stages, o_end, p, int(L.ZONE_AUTO))
     mesh_steps[0, j] = deflection
     mesh_steps[1, j] = force
-    mesh_steps[2, j] = stages[o_end + STAGE_FORCE_X]
+    mesh_steps[2, j] = stages[o_end + L.STAGE_FORCE_X]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _record_step_end(
+    sums, state, delta, half_backlash, dte_shift, mesh_steps, j, stages, o0, p, trajectory, k_rec
+):
+    """Record the end of step ``j`` (stage blocks from ``stages[o0]``) of a recorded period: the running
+    statistics (:func:`_record_step`), the mesh column (:func:`_store_mesh_step`) and, every k-th recorded
+    step ``k_rec``, the trajectory sample (:func:`_store_sample`; ``trajectory`` = ``(out_trajectory,
+    out_trajectory_time, trajectory_every, i_traj, time)``).  Returns ``(sums, i_traj)``."""
+    out_trajectory, out_trajectory_time, trajectory_every, i_traj, time = trajectory
+    sums = _record_step(sums, state[L.S_X], delta, half_backlash, dte_shift)
+    _store_mesh_step(mesh_steps, j, state, stages, o0 + 2 * L.N_STAGE_VALUES, p)
+    i_traj = _store_sample(out_trajectory, out_trajectory_time, i_traj, state, time, k_rec, trajectory_every)
+    return sums, i_traj
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -214,11 +163,11 @@ def _add_mesh_period(out_stats, mesh_steps, n, inv_cos_beta_b):
     force ``T / (r_bp cos beta_b)`` (``inv_cos_beta_b`` = 1 / cos beta_b)."""
     defl_sum = 0.0
     defl_sqsum = 0.0
-    defl_min = out_stats[ST_CONTACT_DEFLECTION_MIN]
-    defl_max = out_stats[ST_CONTACT_DEFLECTION_MAX]
+    defl_min = out_stats[L.ST_CONTACT_DEFLECTION_MIN]
+    defl_max = out_stats[L.ST_CONTACT_DEFLECTION_MAX]
     force_sum = 0.0
-    force_min = out_stats[ST_MESH_FORCE_MIN]
-    force_max = out_stats[ST_MESH_FORCE_MAX]
+    force_min = out_stats[L.ST_MESH_FORCE_MIN]
+    force_max = out_stats[L.ST_MESH_FORCE_MAX]
     force_x_sum = 0.0
     for j in range(n):
         d = mesh_steps[0, j]
@@ -231,14 +180,14 @@ def _add_mesh_period(out_stats, mesh_steps, n, inv_cos_beta_b):
         force_min = min(force_min, f)
         force_max = max(force_max, f)
         force_x_sum += mesh_steps[2, j]
-    out_stats[ST_CONTACT_DEFLECTION_SUM] += defl_sum
-    out_stats[ST_CONTACT_DEFLECTION_SQSUM] += defl_sqsum
-    out_stats[ST_CONTACT_DEFLECTION_MIN] = defl_min
-    out_stats[ST_CONTACT_DEFLECTION_MAX] = defl_max
-    out_stats[ST_MESH_FORCE_SUM] += force_sum
-    out_stats[ST_MESH_FORCE_MIN] = force_min
-    out_stats[ST_MESH_FORCE_MAX] = force_max
-    out_stats[ST_STATIC_FORCE_SUM] += force_x_sum * inv_cos_beta_b
+    out_stats[L.ST_CONTACT_DEFLECTION_SUM] += defl_sum
+    out_stats[L.ST_CONTACT_DEFLECTION_SQSUM] += defl_sqsum
+    out_stats[L.ST_CONTACT_DEFLECTION_MIN] = defl_min
+    out_stats[L.ST_CONTACT_DEFLECTION_MAX] = defl_max
+    out_stats[L.ST_MESH_FORCE_SUM] += force_sum
+    out_stats[L.ST_MESH_FORCE_MIN] = force_min
+    out_stats[L.ST_MESH_FORCE_MAX] = force_max
+    out_stats[L.ST_STATIC_FORCE_SUM] += force_x_sum * inv_cos_beta_b
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -246,7 +195,7 @@ def _store_sample(out_trajectory, out_trajectory_time, i_traj, state, time, k_re
     """Store ``state`` and ``time`` as trajectory row ``i_traj`` when ``k_rec`` (the recorded step's number
     from 1) is a multiple of ``trajectory_every`` > 0 and a row is left; returns the next row."""
     if trajectory_every > 0 and k_rec % trajectory_every == 0 and i_traj < out_trajectory.shape[0]:
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             out_trajectory[i_traj, i] = state[i]
         out_trajectory_time[i_traj] = time
         return i_traj + 1
@@ -256,14 +205,14 @@ def _store_sample(out_trajectory, out_trajectory_time, i_traj, state, time, k_re
 @njit(cache=True, nogil=True, error_model="numpy")
 def _write_stats(out_stats, dte_shift, sums):
     dte_sum, dte_sqsum, dte_min, dte_max, n_separated, n_back, n_samples = sums
-    out_stats[ST_DTE_SHIFT] = dte_shift
-    out_stats[ST_DTE_SUM] = dte_sum
-    out_stats[ST_DTE_SQSUM] = dte_sqsum
-    out_stats[ST_DTE_MIN] = dte_min
-    out_stats[ST_DTE_MAX] = dte_max
-    out_stats[ST_N_SEPARATED] = n_separated
-    out_stats[ST_N_BACK] = n_back
-    out_stats[ST_N_SAMPLES] = n_samples
+    out_stats[L.ST_DTE_SHIFT] = dte_shift
+    out_stats[L.ST_DTE_SUM] = dte_sum
+    out_stats[L.ST_DTE_SQSUM] = dte_sqsum
+    out_stats[L.ST_DTE_MIN] = dte_min
+    out_stats[L.ST_DTE_MAX] = dte_max
+    out_stats[L.ST_N_SEPARATED] = n_separated
+    out_stats[L.ST_N_BACK] = n_back
+    out_stats[L.ST_N_SAMPLES] = n_samples
 
 
 # error_model="numpy": a division by zero gives inf or nan (the kernel reports a non-finite state by its
@@ -321,52 +270,52 @@ def integrate_stretch(
     # bilinear value as the full table without the per-call torque search) and its torque grid; the STE
     # and its rate, and both flanks' TVMS, on the half-step grid; the period values; the stage blocks of
     # the current step (3), of a ramped period's 2 n_steps + 1 half-step points and of an event split
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
-    tmp = np.empty(N_STATE)
-    start = np.empty(N_STATE)
-    twin = np.empty(N_STATE)
-    twin_start = np.empty(N_STATE)
+    k1 = np.empty(L.N_STATE)
+    k2 = np.empty(L.N_STATE)
+    k3 = np.empty(L.N_STATE)
+    k4 = np.empty(L.N_STATE)
+    tmp = np.empty(L.N_STATE)
+    start = np.empty(L.N_STATE)
+    twin = np.empty(L.N_STATE)
+    twin_start = np.empty(L.N_STATE)
     row_table = np.empty((1, table.shape[1]))
     row_grid = np.empty(1)
     grid_ste = np.empty((4, 2 * n_steps + 1))
     grid_k = np.empty((2, 2 * n_steps))
     mesh_steps = np.empty((3, n_steps))
-    period_values = np.empty(N_PERIOD_VALUES)
+    period_values = np.empty(L.N_PERIOD_VALUES)
     stage_work = np.empty(stage_work_length(n_steps))
     # zeroed by loops: np.zeros would be one more compiled function on the first call
     row_grid[0] = 0.0
-    for i in range(N_PERIOD_VALUES):
+    for i in range(L.N_PERIOD_VALUES):
         period_values[i] = 0.0
     for i in range(stage_work.shape[0]):
         stage_work[i] = 0.0
-    for i in range(N_STAT):
+    for i in range(L.N_STAT):
         out_stats[i] = 0.0
-    out_stats[ST_DTE_MIN] = np.inf
-    out_stats[ST_DTE_MAX] = -np.inf
-    out_stats[ST_CONTACT_DEFLECTION_MIN] = np.inf
-    out_stats[ST_CONTACT_DEFLECTION_MAX] = -np.inf
-    out_stats[ST_MESH_FORCE_MIN] = np.inf
-    out_stats[ST_MESH_FORCE_MAX] = -np.inf
+    out_stats[L.ST_DTE_MIN] = np.inf
+    out_stats[L.ST_DTE_MAX] = -np.inf
+    out_stats[L.ST_CONTACT_DEFLECTION_MIN] = np.inf
+    out_stats[L.ST_CONTACT_DEFLECTION_MAX] = -np.inf
+    out_stats[L.ST_MESH_FORCE_MIN] = np.inf
+    out_stats[L.ST_MESH_FORCE_MAX] = -np.inf
     n_total = n_transient + n_record
     h = 1.0 / n_steps
     inv_span = 1.0 / (n_total * n_steps)
-    bound = p[P_DIVERGENCE_BOUND]
-    ste_per_period = p[P_EXCITATION_CYCLES] > 1.0  # tooth-indexed errors: the grid changes every period
-    inv_cb = 1.0 / p[P_COS_BETA_B]
+    bound = p[L.P_DIVERGENCE_BOUND]
+    ste_per_period = p[L.P_EXCITATION_CYCLES] > 1.0  # tooth-indexed errors: the grid changes every period
+    inv_cb = 1.0 / p[L.P_COS_BETA_B]
     time = time0
-    out_stats[ST_FINAL_PHASE] = phase0
-    out_stats[ST_FINAL_TIME] = time0
+    out_stats[L.ST_FINAL_PHASE] = phase0
+    out_stats[L.ST_FINAL_TIME] = time0
     # the speed must stay positive over the whole stretch (piecewise linear: breakpoints suffice)
     for i in range(speed_bp_rpm.shape[0]):
         if not speed_bp_rpm[i] > 0.0:
-            return STATUS_BAD_SPEED
+            return L.STATUS_BAD_SPEED
     status = _state_status(state, bound)
-    if status != STATUS_OK:
+    if status != L.STATUS_OK:
         return status
-    length_m = p[P_LYAP_LENGTH]
+    length_m = p[L.P_LYAP_LENGTH]
     i_traj = 0
     step_global = int(0)  # noqa: UP018 - not a literal: the calls taking it would compile a copy for 0
     time_record0 = time0
@@ -385,12 +334,12 @@ def integrate_stretch(
             split_tab = row_table
             split_grid = row_grid
     tabulate_ste_grid(phase0, n_steps, p, excitation, grid_ste)
-    stage = stage_work[: 3 * N_STAGE_VALUES]
-    period_stage = stage_work[3 * N_STAGE_VALUES : (2 * n_steps + 4) * N_STAGE_VALUES]
-    split_stage = stage_work[(2 * n_steps + 4) * N_STAGE_VALUES : stage_work_length(n_steps)]
-    period_values[PERIOD_INV_M_P] = 1.0 / p[P_MASS_P]
-    period_values[PERIOD_INV_M_G] = 1.0 / p[P_MASS_G]
-    period_values[PERIOD_INV_M_E] = 1.0 / p[P_MASS_E]
+    stage = stage_work[: 3 * L.N_STAGE_VALUES]
+    period_stage = stage_work[3 * L.N_STAGE_VALUES : (2 * n_steps + 4) * L.N_STAGE_VALUES]
+    split_stage = stage_work[(2 * n_steps + 4) * L.N_STAGE_VALUES : stage_work_length(n_steps)]
+    period_values[L.PERIOD_INV_M_P] = 1.0 / p[L.P_MASS_P]
+    period_values[L.PERIOD_INV_M_G] = 1.0 / p[L.P_MASS_G]
+    period_values[L.PERIOD_INV_M_E] = 1.0 / p[L.P_MASS_E]
     split_args = (split_tab, split_grid, excitation, speed_bp_rpm, torque_bp_nm, period_values, split_stage)
     rk4_work = (k1, k2, k3, k4, tmp)
     tab_torque_abs = -1.0  # |torque| held by grid_k (-1: none yet)
@@ -406,7 +355,7 @@ def integrate_stretch(
             _seed_twin(twin, state, lyapunov_d0, length_m, vel_scale)
             delta_twin, _ = mesh_deflection_at_phase(twin, phase0 + step_global * h, p, excitation)
         if recording and period == n_transient:
-            dte_shift = state[S_X]
+            dte_shift = state[L.S_X]
             time_record0 = time
         torque_abs = set_period_values(
             period_values,
@@ -424,9 +373,9 @@ def integrate_stretch(
             )
             tab_torque_abs = torque_abs
         period_constant = (
-            period_values[PERIOD_SPEED_CONSTANT] != 0.0 and period_values[PERIOD_TORQUE_CONSTANT] != 0.0
+            period_values[L.PERIOD_SPEED_CONSTANT] != 0.0 and period_values[L.PERIOD_TORQUE_CONSTANT] != 0.0
         )
-        f_mesh_period = period_values[PERIOD_F_MESH]
+        f_mesh_period = period_values[L.PERIOD_F_MESH]
         if period_constant:
             stage_constants(stage, period_values)
             stages = stage
@@ -446,75 +395,87 @@ def integrate_stretch(
                 period_values,
             )
             stages = period_stage
+        k_rec0 = (period - n_transient) * n_steps  # recorded steps before this period
         zone_changed = False
+        split_done = False  # step j was taken by the general step below: the loop only records it
         j = 0
         while j < n_steps:
             # (int(ZONE_AUTO): the constant, not a literal type, so that the force law's calls, which LLVM
             # inlines and folds on it, are compiled once for every zone lock, not also for the literal)
             # unsplit steps: this loop makes no call (a call in the loop would cost the step loop about
             # half its speed: every float live across it is spilled); a step whose contact zone changes
-            # is left, undone, to the general step below
+            # is left, undone, to the general step below, and recorded here after it
             while j < n_steps:
-                if period_constant:
-                    stage_inputs_constant(stage, j, n_steps, f_mesh_period, grid_ste, grid_k)
-                    o0 = 0
+                if split_done:
+                    split_done = False
                 else:
-                    o0 = 2 * j * N_STAGE_VALUES
-                zone0 = contact_zone(delta_now, b_now)
-                for i in range(N_STATE):
-                    start[i] = state[i]
-                dt = rk4_step_stages(state, h, stages, o0, p, int(ZONE_AUTO), k1, k2, k3, k4, tmp)
-                o2 = o0 + 2 * N_STAGE_VALUES
-                delta1 = mesh_deflection(state, stages[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B])
-                b1 = stages[o2 + STAGE_HALF_BACKLASH]
-                total = 0.0
-                for i in range(N_STATE):
-                    total += state[i]
-                zone_changed = contact_zone(delta1, b1) != zone0 and math.isfinite(delta1)
-                undo = zone_changed or not (math.isfinite(total) and abs(state[S_X]) <= bound)
-                delta1_twin = 0.0
-                if lyapunov_d0 is not None and recording and not undo:
-                    zone0_twin = contact_zone(delta_twin, b_now)
-                    for i in range(N_STATE):
-                        twin_start[i] = twin[i]
-                    rk4_step_stages(twin, h, stages, o0, p, int(ZONE_AUTO), k1, k2, k3, k4, tmp)
-                    delta1_twin = mesh_deflection(
-                        twin, stages[o2 + STAGE_STE], p[P_COS_BETA_B], p[P_SIN_BETA_B]
+                    if period_constant:
+                        stage_inputs_constant(stage, j, n_steps, f_mesh_period, grid_ste, grid_k)
+                        o0 = 0
+                    else:
+                        o0 = 2 * j * L.N_STAGE_VALUES
+                    zone0 = contact_zone(delta_now, b_now)
+                    for i in range(L.N_STATE):
+                        start[i] = state[i]
+                    dt = rk4_step_stages(state, h, stages, o0, p, int(L.ZONE_AUTO), k1, k2, k3, k4, tmp)
+                    o2 = o0 + 2 * L.N_STAGE_VALUES
+                    delta1 = mesh_deflection(
+                        state, stages[o2 + L.STAGE_STE], p[L.P_COS_BETA_B], p[L.P_SIN_BETA_B]
                     )
-                    if contact_zone(delta1_twin, b1) != zone0_twin and math.isfinite(delta1_twin):
-                        undo = True
-                        for i in range(N_STATE):
-                            twin[i] = twin_start[i]
-                if undo:
-                    # undone: the general step below redoes it (split, or reports the status)
-                    for i in range(N_STATE):
-                        state[i] = start[i]
-                    break
-                delta_now = delta1
-                b_now = b1
-                if lyapunov_d0 is not None and recording:
-                    delta_twin = delta1_twin
-                step_global += 1
-                time += dt
+                    b1 = stages[o2 + L.STAGE_HALF_BACKLASH]
+                    total = 0.0
+                    for i in range(L.N_STATE):
+                        total += state[i]
+                    zone_changed = contact_zone(delta1, b1) != zone0 and math.isfinite(delta1)
+                    undo = zone_changed or not (math.isfinite(total) and abs(state[L.S_X]) <= bound)
+                    delta1_twin = 0.0
+                    if lyapunov_d0 is not None and recording and not undo:
+                        zone0_twin = contact_zone(delta_twin, b_now)
+                        for i in range(L.N_STATE):
+                            twin_start[i] = twin[i]
+                        rk4_step_stages(twin, h, stages, o0, p, int(L.ZONE_AUTO), k1, k2, k3, k4, tmp)
+                        delta1_twin = mesh_deflection(
+                            twin, stages[o2 + L.STAGE_STE], p[L.P_COS_BETA_B], p[L.P_SIN_BETA_B]
+                        )
+                        if contact_zone(delta1_twin, b1) != zone0_twin and math.isfinite(delta1_twin):
+                            undo = True
+                            for i in range(L.N_STATE):
+                                twin[i] = twin_start[i]
+                    if undo:
+                        # undone: the general step below redoes it (split, or reports the status)
+                        for i in range(L.N_STATE):
+                            state[i] = start[i]
+                        break
+                    delta_now = delta1
+                    b_now = b1
+                    if lyapunov_d0 is not None and recording:
+                        delta_twin = delta1_twin
+                    step_global += 1
+                    time += dt
                 if recording:
-                    sums = _record_step(sums, state[S_X], delta_now, b_now, dte_shift)
-                    _store_mesh_step(mesh_steps, j, delta_now, state, stages, o0 + 2 * N_STAGE_VALUES, p)
-                    k_rec = (period - n_transient) * n_steps + j + 1
-                    i_traj = _store_sample(
-                        out_trajectory, out_trajectory_time, i_traj, state, time, k_rec, trajectory_every
+                    trajectory = (out_trajectory, out_trajectory_time, trajectory_every, i_traj, time)
+                    sums, i_traj = _record_step_end(
+                        sums,
+                        state,
+                        delta_now,
+                        b_now,
+                        dte_shift,
+                        mesh_steps,
+                        j,
+                        stages,
+                        o0,
+                        p,
+                        trajectory,
+                        k_rec0 + j + 1,
                     )
                 j += 1
             if j >= n_steps:
                 break
+            # the general step j (its stage inputs from stages[o0], set by the loop above): the undone trial
+            # step left the zone (``start`` still holds the step start): split it from the trial; else (a
+            # non-finite or diverged trial) the step from its start, which reports the status
             phase = phase0 + step_global * h
             fraction = step_global * inv_span
-            if period_constant:
-                stage_inputs_constant(stage, j, n_steps, f_mesh_period, grid_ste, grid_k)
-                o0 = 0
-            else:
-                o0 = 2 * j * N_STAGE_VALUES
-            # the undone trial step left the zone (``start`` still holds the step start): split it from the
-            # trial; else (a non-finite or diverged trial) the step from its start, which reports the status
             first_step = SPLIT_FROM_TRIAL if zone_changed else SPLIT_FROM_START
             dt, delta_now = split_event_step(
                 state,
@@ -547,46 +508,39 @@ def integrate_stretch(
                     rk4_work,
                     int(SPLIT_FROM_START),
                 )
-            b_now = stages[o0 + 2 * N_STAGE_VALUES + STAGE_HALF_BACKLASH]
+            b_now = stages[o0 + 2 * L.N_STAGE_VALUES + L.STAGE_HALF_BACKLASH]
             step_global += 1
             status = _state_status(state, bound)
-            if status != STATUS_OK:
+            if status != L.STATUS_OK:
                 _write_stats(out_stats, dte_shift, sums)
                 if recording:
                     _add_mesh_period(out_stats, mesh_steps, j, inv_cb)
-                out_stats[ST_FINAL_PHASE] = phase0 + step_global * h
-                out_stats[ST_FINAL_TIME] = time + dt
-                out_stats[ST_N_TOTAL_STEPS] = step_global
+                out_stats[L.ST_FINAL_PHASE] = phase0 + step_global * h
+                out_stats[L.ST_FINAL_TIME] = time + dt
+                out_stats[L.ST_N_TOTAL_STEPS] = step_global
                 return status
             time += dt
-            if recording:
-                sums = _record_step(sums, state[S_X], delta_now, b_now, dte_shift)
-                _store_mesh_step(mesh_steps, j, delta_now, state, stages, o0 + 2 * N_STAGE_VALUES, p)
-                k_rec = (period - n_transient) * n_steps + j + 1
-                i_traj = _store_sample(
-                    out_trajectory, out_trajectory_time, i_traj, state, time, k_rec, trajectory_every
-                )
-            j += 1
+            split_done = True
         if recording:
             _add_mesh_period(out_stats, mesh_steps, n_steps, inv_cb)
             r = period - n_transient
-            for i in range(N_STATE):
+            for i in range(L.N_STATE):
                 out_poincare[r, i] = state[i]
             if lyapunov_d0 is not None:
                 vel_scale = _twin_velocity_scale(p, speed_bp_rpm, step_global * inv_span, length_m)
                 d = _lyapunov_distance(state, twin, length_m, vel_scale)
                 if d > 0.0 and math.isfinite(d):
-                    out_stats[ST_LYAP_LOG_SUM] += math.log(d / lyapunov_d0)
+                    out_stats[L.ST_LYAP_LOG_SUM] += math.log(d / lyapunov_d0)
                     ratio = lyapunov_d0 / d
-                    for i in range(N_STATE):
+                    for i in range(L.N_STATE):
                         twin[i] = state[i] + ratio * (twin[i] - state[i])
                 else:
                     # coincident or lost twin: reseed along the fixed direction
                     _seed_twin(twin, state, lyapunov_d0, length_m, vel_scale)
                 delta_twin, _ = mesh_deflection_at_phase(twin, phase0 + step_global * h, p, excitation)
     _write_stats(out_stats, dte_shift, sums)
-    out_stats[ST_LYAP_TIME] = time - time_record0
-    out_stats[ST_FINAL_PHASE] = phase0 + step_global * h
-    out_stats[ST_FINAL_TIME] = time
-    out_stats[ST_N_TOTAL_STEPS] = step_global
-    return STATUS_OK
+    out_stats[L.ST_LYAP_TIME] = time - time_record0
+    out_stats[L.ST_FINAL_PHASE] = phase0 + step_global * h
+    out_stats[L.ST_FINAL_TIME] = time
+    out_stats[L.ST_N_TOTAL_STEPS] = step_global
+    return L.STATUS_OK

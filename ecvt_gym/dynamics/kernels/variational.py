@@ -32,58 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .._layout import (
-    N_DOF,
-    N_PERIOD_VALUES,
-    N_SPLIT_BLOCKS,
-    N_STAGE_VALUES,
-    N_STATE,
-    P_C_MESH,
-    P_C_Y_G,
-    P_C_Y_P,
-    P_C_Z_G,
-    P_C_Z_P,
-    P_COS_BETA_B,
-    P_EXCITATION_CYCLES,
-    P_GAP_DAMPING,
-    P_K_Y_G,
-    P_K_Y_P,
-    P_K_Z_G,
-    P_K_Z_P,
-    P_MASS_E,
-    P_MASS_G,
-    P_MASS_P,
-    P_SIN_BETA_B,
-    PERIOD_F_MESH,
-    PERIOD_INV_M_E,
-    PERIOD_INV_M_G,
-    PERIOD_INV_M_P,
-    S_V_X,
-    S_V_Y_G,
-    S_V_Y_P,
-    S_V_Z_G,
-    S_V_Z_P,
-    S_X,
-    S_Y_G,
-    S_Y_P,
-    S_Z_G,
-    S_Z_P,
-    STAGE_DT_DPHASE,
-    STAGE_HALF_BACKLASH,
-    STAGE_HALF_BACKLASH_RATE,
-    STAGE_K_COAST,
-    STAGE_K_DRIVE,
-    STAGE_Q_E,
-    STAGE_Q_G,
-    STAGE_Q_P,
-    STAGE_STE,
-    STAGE_STE_RATE,
-    STATUS_NONFINITE,
-    STATUS_OK,
-    ZONE_AUTO,
-    ZONE_BACK,
-    ZONE_DRIVE,
-)
+from .. import _layout as L
 from .force_law import contact_zone, mesh_deflection, rhs_stage
 from .stages import (
     blend_torque_row,
@@ -99,11 +48,11 @@ from .step import event_crossing, split_stage_blocks
 @njit(cache=True, nogil=True)
 def zone_mesh_terms(stage, o, p, zone):
     """Mesh stiffness and damping (N/m, N s/m) that act in ``zone`` at stage block ``stage[o]``."""
-    if zone == ZONE_DRIVE:
-        return stage[o + STAGE_K_DRIVE], p[P_C_MESH]
-    if zone == ZONE_BACK:
-        return stage[o + STAGE_K_COAST], p[P_C_MESH]
-    return 0.0, p[P_C_MESH] * p[P_GAP_DAMPING]
+    if zone == L.ZONE_DRIVE:
+        return stage[o + L.STAGE_K_DRIVE], p[L.P_C_MESH]
+    if zone == L.ZONE_BACK:
+        return stage[o + L.STAGE_K_COAST], p[L.P_C_MESH]
+    return 0.0, p[L.P_C_MESH] * p[L.P_GAP_DAMPING]
 
 
 @njit(cache=True, nogil=True)
@@ -115,41 +64,41 @@ def tangent_rhs(u, stage, o, p, zone, du):
     direction, ``k`` the zone's stiffness, ``c`` its damping).
     """
     k_mesh, c_mesh = zone_mesh_terms(stage, o, p, zone)
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    dt_dphase = stage[o + STAGE_DT_DPHASE]
-    q_p = stage[o + STAGE_Q_P]
-    q_g = stage[o + STAGE_Q_G]
-    q_e = stage[o + STAGE_Q_E]
-    g_q = (u[S_X] + u[S_Z_P] - u[S_Z_G]) * cb + (u[S_Y_P] - u[S_Y_G]) * sb
-    g_v = (u[S_V_X] + u[S_V_Z_P] - u[S_V_Z_G]) * cb + (u[S_V_Y_P] - u[S_V_Y_G]) * sb
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    dt_dphase = stage[o + L.STAGE_DT_DPHASE]
+    q_p = stage[o + L.STAGE_Q_P]
+    q_g = stage[o + L.STAGE_Q_G]
+    q_e = stage[o + L.STAGE_Q_E]
+    g_q = (u[L.S_X] + u[L.S_Z_P] - u[L.S_Z_G]) * cb + (u[L.S_Y_P] - u[L.S_Y_G]) * sb
+    g_v = (u[L.S_V_X] + u[L.S_V_Z_P] - u[L.S_V_Z_G]) * cb + (u[L.S_V_Y_P] - u[L.S_V_Y_G]) * sb
     f = k_mesh * g_q + c_mesh * g_v
-    du[S_Y_P] = u[S_V_Y_P] * dt_dphase
-    du[S_Z_P] = u[S_V_Z_P] * dt_dphase
-    du[S_Y_G] = u[S_V_Y_G] * dt_dphase
-    du[S_Z_G] = u[S_V_Z_G] * dt_dphase
-    du[S_X] = u[S_V_X] * dt_dphase
-    du[S_V_Y_P] = (-f * sb - p[P_C_Y_P] * u[S_V_Y_P] - p[P_K_Y_P] * u[S_Y_P]) * q_p
-    du[S_V_Z_P] = (-f * cb - p[P_C_Z_P] * u[S_V_Z_P] - p[P_K_Z_P] * u[S_Z_P]) * q_p
-    du[S_V_Y_G] = (f * sb - p[P_C_Y_G] * u[S_V_Y_G] - p[P_K_Y_G] * u[S_Y_G]) * q_g
-    du[S_V_Z_G] = (f * cb - p[P_C_Z_G] * u[S_V_Z_G] - p[P_K_Z_G] * u[S_Z_G]) * q_g
-    du[S_V_X] = -f * cb * q_e
+    du[L.S_Y_P] = u[L.S_V_Y_P] * dt_dphase
+    du[L.S_Z_P] = u[L.S_V_Z_P] * dt_dphase
+    du[L.S_Y_G] = u[L.S_V_Y_G] * dt_dphase
+    du[L.S_Z_G] = u[L.S_V_Z_G] * dt_dphase
+    du[L.S_X] = u[L.S_V_X] * dt_dphase
+    du[L.S_V_Y_P] = (-f * sb - p[L.P_C_Y_P] * u[L.S_V_Y_P] - p[L.P_K_Y_P] * u[L.S_Y_P]) * q_p
+    du[L.S_V_Z_P] = (-f * cb - p[L.P_C_Z_P] * u[L.S_V_Z_P] - p[L.P_K_Z_P] * u[L.S_Z_P]) * q_p
+    du[L.S_V_Y_G] = (f * sb - p[L.P_C_Y_G] * u[L.S_V_Y_G] - p[L.P_K_Y_G] * u[L.S_Y_G]) * q_g
+    du[L.S_V_Z_G] = (f * cb - p[L.P_C_Z_G] * u[L.S_V_Z_G] - p[L.P_K_Z_G] * u[L.S_Z_G]) * q_g
+    du[L.S_V_X] = -f * cb * q_e
 
 
 @njit(cache=True, nogil=True)
 def tangent_trace(stage, o, p, zone):
     """Trace of the Jacobian ``A`` (per mesh cycle) in ``zone`` at stage block ``stage[o]``."""
     _, c_mesh = zone_mesh_terms(stage, o, p, zone)
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    q_p = stage[o + STAGE_Q_P]
-    q_g = stage[o + STAGE_Q_G]
-    q_e = stage[o + STAGE_Q_E]
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    q_p = stage[o + L.STAGE_Q_P]
+    q_g = stage[o + L.STAGE_Q_G]
+    q_e = stage[o + L.STAGE_Q_E]
     return -(
-        (p[P_C_Y_P] + c_mesh * sb * sb) * q_p
-        + (p[P_C_Z_P] + c_mesh * cb * cb) * q_p
-        + (p[P_C_Y_G] + c_mesh * sb * sb) * q_g
-        + (p[P_C_Z_G] + c_mesh * cb * cb) * q_g
+        (p[L.P_C_Y_P] + c_mesh * sb * sb) * q_p
+        + (p[L.P_C_Z_P] + c_mesh * cb * cb) * q_p
+        + (p[L.P_C_Y_G] + c_mesh * sb * sb) * q_g
+        + (p[L.P_C_Z_G] + c_mesh * cb * cb) * q_g
         + c_mesh * cb * cb * q_e
     )
 
@@ -163,48 +112,48 @@ def rk4_tangent_step(s, phi, h, stage, o0, p, zone_lock, work):
         dimensionless: a phase integral of a rate per cycle).
     """
     k1, k2, k3, k4, tmp, z1, z2, z3, z4, ut, zones = work
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
     half = 0.5 * h
-    o1 = o0 + N_STAGE_VALUES
-    o2 = o0 + 2 * N_STAGE_VALUES
+    o1 = o0 + L.N_STAGE_VALUES
+    o2 = o0 + 2 * L.N_STAGE_VALUES
     # state stages exactly as rk4_step_stages, recording each stage state's zone
-    auto = zone_lock == ZONE_AUTO
-    b0 = stage[o0 + STAGE_HALF_BACKLASH]
-    b1 = stage[o1 + STAGE_HALF_BACKLASH]
-    b2 = stage[o2 + STAGE_HALF_BACKLASH]
-    zones[0] = contact_zone(mesh_deflection(s, stage[o0 + STAGE_STE], cb, sb), b0) if auto else zone_lock
+    auto = zone_lock == L.ZONE_AUTO
+    b0 = stage[o0 + L.STAGE_HALF_BACKLASH]
+    b1 = stage[o1 + L.STAGE_HALF_BACKLASH]
+    b2 = stage[o2 + L.STAGE_HALF_BACKLASH]
+    zones[0] = contact_zone(mesh_deflection(s, stage[o0 + L.STAGE_STE], cb, sb), b0) if auto else zone_lock
     rhs_stage(s, stage, o0, p, zone_lock, k1)
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         tmp[i] = s[i] + half * k1[i]
-    zones[1] = contact_zone(mesh_deflection(tmp, stage[o1 + STAGE_STE], cb, sb), b1) if auto else zone_lock
+    zones[1] = contact_zone(mesh_deflection(tmp, stage[o1 + L.STAGE_STE], cb, sb), b1) if auto else zone_lock
     rhs_stage(tmp, stage, o1, p, zone_lock, k2)
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         tmp[i] = s[i] + half * k2[i]
-    zones[2] = contact_zone(mesh_deflection(tmp, stage[o1 + STAGE_STE], cb, sb), b1) if auto else zone_lock
+    zones[2] = contact_zone(mesh_deflection(tmp, stage[o1 + L.STAGE_STE], cb, sb), b1) if auto else zone_lock
     rhs_stage(tmp, stage, o1, p, zone_lock, k3)
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         tmp[i] = s[i] + h * k3[i]
-    zones[3] = contact_zone(mesh_deflection(tmp, stage[o2 + STAGE_STE], cb, sb), b2) if auto else zone_lock
+    zones[3] = contact_zone(mesh_deflection(tmp, stage[o2 + L.STAGE_STE], cb, sb), b2) if auto else zone_lock
     rhs_stage(tmp, stage, o2, p, zone_lock, k4)
     sixth = h / 6.0
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         s[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     # the columns, stage by stage in the same zones
-    for c in range(N_STATE):
-        for i in range(N_STATE):
+    for c in range(L.N_STATE):
+        for i in range(L.N_STATE):
             ut[i] = phi[i, c]
         tangent_rhs(ut, stage, o0, p, zones[0], z1)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             tmp[i] = ut[i] + half * z1[i]
         tangent_rhs(tmp, stage, o1, p, zones[1], z2)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             tmp[i] = ut[i] + half * z2[i]
         tangent_rhs(tmp, stage, o1, p, zones[2], z3)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             tmp[i] = ut[i] + h * z3[i]
         tangent_rhs(tmp, stage, o2, p, zones[3], z4)
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             phi[i, c] = ut[i] + sixth * (z1[i] + 2.0 * z2[i] + 2.0 * z3[i] + z4[i])
     return sixth * (
         tangent_trace(stage, o0, p, zones[0])
@@ -224,22 +173,24 @@ def apply_saltation(s, phi, stage, o, p, zone_before, zone_after, work):
     force jumps, the positions do not), so ``S`` changes only those rows of ``phi``.
     """
     k1, k2, k3, k4, tmp, z1, z2, z3, z4, ut, zones = work
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
     rhs_stage(s, stage, o, p, zone_before, z1)
     rhs_stage(s, stage, o, p, zone_after, z2)
-    side = 1.0 if (zone_before == ZONE_DRIVE or zone_after == ZONE_DRIVE) else -1.0
-    surface_rate_cycle = (stage[o + STAGE_STE_RATE] + side * stage[o + STAGE_HALF_BACKLASH_RATE]) * stage[
-        o + STAGE_DT_DPHASE
+    side = 1.0 if (zone_before == L.ZONE_DRIVE or zone_after == L.ZONE_DRIVE) else -1.0
+    surface_rate_cycle = (stage[o + L.STAGE_STE_RATE] + side * stage[o + L.STAGE_HALF_BACKLASH_RATE]) * stage[
+        o + L.STAGE_DT_DPHASE
     ]
     rate_before = mesh_deflection(z1, surface_rate_cycle, cb, sb)
     rate_after = mesh_deflection(z2, surface_rate_cycle, cb, sb)
     if rate_before == 0.0 or not math.isfinite(rate_before):
         return 0.0  # tangential (grazing) crossing: S is singular there, left as the identity
-    for c in range(N_STATE):
-        g_phi = (phi[S_X, c] + phi[S_Z_P, c] - phi[S_Z_G, c]) * cb + (phi[S_Y_P, c] - phi[S_Y_G, c]) * sb
+    for c in range(L.N_STATE):
+        g_phi = (phi[L.S_X, c] + phi[L.S_Z_P, c] - phi[L.S_Z_G, c]) * cb + (
+            phi[L.S_Y_P, c] - phi[L.S_Y_G, c]
+        ) * sb
         w = g_phi / rate_before
-        for i in range(N_DOF, N_STATE):
+        for i in range(L.N_DOF, L.N_STATE):
             phi[i, c] += (z2[i] - z1[i]) * w
     return math.log(abs(rate_after / rate_before)) if rate_after != 0.0 else -np.inf
 
@@ -254,19 +205,19 @@ def tangent_event_step(s, phi, start, phi_start, h, stage, o0, phase, p, split_a
     :return: the mesh deflection at the step end.
     """
     split_stage = split_args[6]
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    o2 = o0 + 2 * N_STAGE_VALUES
-    zone0 = contact_zone(delta0, stage[o0 + STAGE_HALF_BACKLASH])
-    e1 = stage[o2 + STAGE_STE]
-    for i in range(N_STATE):
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    o2 = o0 + 2 * L.N_STAGE_VALUES
+    zone0 = contact_zone(delta0, stage[o0 + L.STAGE_HALF_BACKLASH])
+    e1 = stage[o2 + L.STAGE_STE]
+    for i in range(L.N_STATE):
         s[i] = start[i]
-        for c in range(N_STATE):
+        for c in range(L.N_STATE):
             phi[i, c] = phi_start[i, c]
     trace = rk4_tangent_step(s, phi, h, stage, o0, p, zone0, work)
     k1 = work[0]
     delta1 = mesh_deflection(s, e1, cb, sb)
-    zone1 = contact_zone(delta1, stage[o2 + STAGE_HALF_BACKLASH])
+    zone1 = contact_zone(delta1, stage[o2 + L.STAGE_HALF_BACKLASH])
     out_event[0] = trace
     out_event[1] = 0.0
     out_event[2] = 0.0
@@ -277,13 +228,13 @@ def tangent_event_step(s, phi, start, phi_start, h, stage, o0, phase, p, split_a
     h_a = theta * h
     h_b = h - h_a
     split_stage_blocks(stage, o0, phase, theta, h_a, h_b, 0.0, 0.0, p, split_args)
-    for i in range(N_STATE):
+    for i in range(L.N_STATE):
         s[i] = start[i]
-        for c in range(N_STATE):
+        for c in range(L.N_STATE):
             phi[i, c] = phi_start[i, c]
     trace = rk4_tangent_step(s, phi, h_a, split_stage, 0, p, zone0, work)
-    log_det = apply_saltation(s, phi, split_stage, 2 * N_STAGE_VALUES, p, zone0, zone_after, work)
-    trace += rk4_tangent_step(s, phi, h_b, split_stage, 2 * N_STAGE_VALUES, p, zone_after, work)
+    log_det = apply_saltation(s, phi, split_stage, 2 * L.N_STAGE_VALUES, p, zone0, zone_after, work)
+    trace += rk4_tangent_step(s, phi, h_b, split_stage, 2 * L.N_STAGE_VALUES, p, zone_after, work)
     out_event[0] = trace
     out_event[1] = log_det
     out_event[2] = 1.0
@@ -354,20 +305,20 @@ def integrate_tangent(
         number of contact events, ln R_ii ...]``.
     :return: ``(status, time_s)``: ``STATUS_OK`` or ``STATUS_NONFINITE``, and the time integrated (s).
     """
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
-    tmp = np.empty(N_STATE)
-    z1 = np.empty(N_STATE)
-    z2 = np.empty(N_STATE)
-    z3 = np.empty(N_STATE)
-    z4 = np.empty(N_STATE)
-    ut = np.empty(N_STATE)
+    k1 = np.empty(L.N_STATE)
+    k2 = np.empty(L.N_STATE)
+    k3 = np.empty(L.N_STATE)
+    k4 = np.empty(L.N_STATE)
+    tmp = np.empty(L.N_STATE)
+    z1 = np.empty(L.N_STATE)
+    z2 = np.empty(L.N_STATE)
+    z3 = np.empty(L.N_STATE)
+    z4 = np.empty(L.N_STATE)
+    ut = np.empty(L.N_STATE)
     zones = np.zeros(4, dtype=np.int64)
     work = (k1, k2, k3, k4, tmp, z1, z2, z3, z4, ut, zones)
-    start = np.empty(N_STATE)
-    phi_start = np.empty((N_STATE, N_STATE))
+    start = np.empty(L.N_STATE)
+    phi_start = np.empty((L.N_STATE, L.N_STATE))
     event = np.zeros(3)
     speed_bp = np.full(1, speed_rpm)
     torque_bp = np.full(1, torque_nm)
@@ -381,42 +332,42 @@ def integrate_tangent(
         split_grid = np.zeros(1)
     grid_ste = np.empty((4, 2 * n_steps + 1))
     grid_k = np.empty((2, 2 * n_steps))
-    period_values = np.zeros(N_PERIOD_VALUES)
-    stage = np.zeros(3 * N_STAGE_VALUES)
-    split_stage = np.zeros(N_SPLIT_BLOCKS * N_STAGE_VALUES)
-    period_values[PERIOD_INV_M_P] = 1.0 / p[P_MASS_P]
-    period_values[PERIOD_INV_M_G] = 1.0 / p[P_MASS_G]
-    period_values[PERIOD_INV_M_E] = 1.0 / p[P_MASS_E]
+    period_values = np.zeros(L.N_PERIOD_VALUES)
+    stage = np.zeros(3 * L.N_STAGE_VALUES)
+    split_stage = np.zeros(L.N_SPLIT_BLOCKS * L.N_STAGE_VALUES)
+    period_values[L.PERIOD_INV_M_P] = 1.0 / p[L.P_MASS_P]
+    period_values[L.PERIOD_INV_M_G] = 1.0 / p[L.P_MASS_G]
+    period_values[L.PERIOD_INV_M_E] = 1.0 / p[L.P_MASS_E]
     split_args = (split_table, split_grid, excitation, speed_bp, torque_bp, period_values, split_stage)
     tabulate_ste_grid(phase0, n_steps, p, excitation, grid_ste)
     torque_abs = set_period_values(period_values, p, speed_bp, torque_bp, 0.0, 1.0)
     tabulate_stiffness_grid(table, ln_torque_grid, torque_abs, phase0, n_steps, row_table, row_grid, grid_k)
     stage_constants(stage, period_values)
-    f_mesh = period_values[PERIOD_F_MESH]
+    f_mesh = period_values[L.PERIOD_F_MESH]
     h = 1.0 / n_steps
-    cb = p[P_COS_BETA_B]
-    sb = p[P_SIN_BETA_B]
-    for i in range(3 + N_STATE):
+    cb = p[L.P_COS_BETA_B]
+    sb = p[L.P_SIN_BETA_B]
+    for i in range(3 + L.N_STATE):
         out_sums[i] = 0.0
     stage_inputs_constant(stage, 0, n_steps, f_mesh, grid_ste, grid_k)
-    delta = mesh_deflection(state, stage[STAGE_STE], cb, sb)
+    delta = mesh_deflection(state, stage[L.STAGE_STE], cb, sb)
     out_trace[0, 0] = delta
-    out_trace[0, 1] = state[S_X]
+    out_trace[0, 1] = state[L.S_X]
     step_global = 0
     for period in range(n_periods):
-        if p[P_EXCITATION_CYCLES] > 1.0 and period > 0:
+        if p[L.P_EXCITATION_CYCLES] > 1.0 and period > 0:
             tabulate_ste_grid(phase0 + period, n_steps, p, excitation, grid_ste)
         for j in range(n_steps):
             stage_inputs_constant(stage, j, n_steps, f_mesh, grid_ste, grid_k)
-            zone0 = contact_zone(delta, stage[STAGE_HALF_BACKLASH])
-            for i in range(N_STATE):
+            zone0 = contact_zone(delta, stage[L.STAGE_HALF_BACKLASH])
+            for i in range(L.N_STATE):
                 start[i] = state[i]
-                for c in range(N_STATE):
+                for c in range(L.N_STATE):
                     phi_start[i, c] = phi[i, c]
-            trace = rk4_tangent_step(state, phi, h, stage, 0, p, ZONE_AUTO, work)
-            delta1 = mesh_deflection(state, stage[2 * N_STAGE_VALUES + STAGE_STE], cb, sb)
+            trace = rk4_tangent_step(state, phi, h, stage, 0, p, L.ZONE_AUTO, work)
+            delta1 = mesh_deflection(state, stage[2 * L.N_STAGE_VALUES + L.STAGE_STE], cb, sb)
             if contact_zone(
-                delta1, stage[2 * N_STAGE_VALUES + STAGE_HALF_BACKLASH]
+                delta1, stage[2 * L.N_STAGE_VALUES + L.STAGE_HALF_BACKLASH]
             ) != zone0 and math.isfinite(delta1):
                 phase = phase0 + step_global * h
                 delta1 = tangent_event_step(
@@ -429,13 +380,13 @@ def integrate_tangent(
             delta = delta1
             step_global += 1
             out_trace[step_global, 0] = delta
-            out_trace[step_global, 1] = state[S_X]
+            out_trace[step_global, 1] = state[L.S_X]
         total = 0.0
-        for i in range(N_STATE):
+        for i in range(L.N_STATE):
             total += state[i]
             out_poincare[period, i] = state[i]
         if not math.isfinite(total):
-            return STATUS_NONFINITE, step_global * h / f_mesh
+            return L.STATUS_NONFINITE, step_global * h / f_mesh
         if orthonormalise:
             _orthonormalise(phi, scale, out_sums[3:])
-    return STATUS_OK, n_periods / f_mesh
+    return L.STATUS_OK, n_periods / f_mesh
