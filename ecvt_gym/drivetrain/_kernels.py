@@ -16,6 +16,7 @@ import math
 
 from numba import njit
 
+from ecvt_gym._jit import KERNEL
 from ecvt_gym.drivetrain import layout as L
 
 # relative tolerance on the maximum speed, so that a ratio computed to put the motor exactly at its maximum
@@ -23,7 +24,7 @@ from ecvt_gym.drivetrain import layout as L
 _SPEED_TOL = 1.0 + 1e-12
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def _envelope_limit(speed_magnitude, torque_limit, power_limit, max_speed):
     """Torque limit magnitude in N m: ``torque_limit`` up to the corner speed, ``power_limit / w`` above it,
     nothing above ``max_speed`` (speeds in rad/s, powers in W)."""
@@ -34,19 +35,19 @@ def _envelope_limit(speed_magnitude, torque_limit, power_limit, max_speed):
     return power_limit / speed_magnitude
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def motor_max_torque(speed_rad_s, p):
     """Motoring torque limit in N m (>= 0) at a speed magnitude in rad/s."""
     return _envelope_limit(abs(speed_rad_s), p[L.M_PEAK_TORQUE], p[L.M_PEAK_POWER], p[L.M_MAX_SPEED])
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def motor_min_torque(speed_rad_s, p):
     """Generating torque limit in N m (<= 0) at a speed magnitude in rad/s."""
     return 0.0 - _envelope_limit(abs(speed_rad_s), p[L.M_REGEN_TORQUE], p[L.M_REGEN_POWER], p[L.M_MAX_SPEED])
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def motor_loss_components(torque_nm, speed_rad_s, p):
     """Loss powers ``(copper, iron, mechanical)`` in W at a torque (N m) and speed (rad/s)."""
     w = abs(speed_rad_s)
@@ -70,14 +71,14 @@ def motor_loss_components(torque_nm, speed_rad_s, p):
     return copper, iron, mech
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def motor_loss_power(torque_nm, speed_rad_s, p):
     """Total motor loss power in W at a torque (N m) and speed (rad/s)."""
     copper, iron, mech = motor_loss_components(torque_nm, speed_rad_s, p)
     return copper + iron + mech
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def motor_loss_components_array(torque_nm, speed_rad_s, p, out):
     """Loss components over flat arrays, written into the rows of ``out`` (3, n): copper, iron, mechanical."""
     for k in range(out.shape[1]):
@@ -87,14 +88,14 @@ def motor_loss_components_array(torque_nm, speed_rad_s, p, out):
         out[2, k] = m
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def motor_loss_power_array(torque_nm, speed_rad_s, p, out):
     """Vectorised :func:`motor_loss_power` over flat arrays of equal length, written into ``out``."""
     for k in range(out.shape[0]):
         out[k] = motor_loss_power(torque_nm[k], speed_rad_s[k], p)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def motor_envelope_array(speed_rad_s, p, out_max, out_min):
     """Vectorised torque envelope over a flat speed array, written into ``out_max`` and ``out_min``."""
     for k in range(speed_rad_s.shape[0]):
@@ -102,14 +103,14 @@ def motor_envelope_array(speed_rad_s, p, out_max, out_min):
         out_min[k] = motor_min_torque(speed_rad_s[k], p)
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def variator_loss_share(ratio, p):
     """Torque-proportional loss share of the variator at a ratio: ``(1 - eta_0) + k_r |ln i|``, <= 0.5."""
     c = (1.0 - p[L.D_ETA_VARIATOR]) + p[L.D_VAR_RATIO_LOSS] * abs(math.log(ratio))
     return c if c < 0.5 else 0.5
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def variator_drag_torque(ratio, input_speed_rad_s, p):
     """Drag torque at the variator input, N m: ``T_d,0 * 2 / (1 + i)`` while the input turns, else 0.
 
@@ -121,7 +122,7 @@ def variator_drag_torque(ratio, input_speed_rad_s, p):
     return p[L.D_VAR_DRAG_TORQUE] * 2.0 / (1.0 + ratio)
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def pinion_torque_for_wheel(wheel_torque_nm, ratio, wheel_speed_rad_s, p):
     """Pinion torque that puts ``wheel_torque_nm`` on the wheels (N m), through final drive, variator, mesh.
 
@@ -144,7 +145,7 @@ def pinion_torque_for_wheel(wheel_torque_nm, ratio, wheel_speed_rad_s, p):
     return t_var_in * p[L.D_ETA_MESH] / p[L.D_PAIR_RATIO]
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def wheel_torque_for_pinion(pinion_torque_nm, ratio, wheel_speed_rad_s, p):
     """The inverse of :func:`pinion_torque_for_wheel`: wheel torque delivered for a pinion torque, N m."""
     t_var_in = (
@@ -161,7 +162,7 @@ def wheel_torque_for_pinion(pinion_torque_nm, ratio, wheel_speed_rad_s, p):
     return t_var_out * p[L.D_FINAL_RATIO] / p[L.D_ETA_FINAL]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def operating_point(wheel_speed_rad_s, wheel_torque_nm, ratio, motor_accel_rad_s2, p, out):
     """Motor/pinion operating point and power flows for a wheel demand at a variator ratio.
 
@@ -238,7 +239,7 @@ def operating_point(wheel_speed_rad_s, wheel_torque_nm, ratio, motor_accel_rad_s
     out[L.OP_MOTOR_TORQUE_MIN] = t_lo_envelope
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def operating_points(wheel_speed_rad_s, wheel_torque_nm, ratio, motor_accel_rad_s2, p, out):
     """:func:`operating_point` over flat arrays of equal length; row ``k`` of ``out`` (n, N_OP) per point."""
     for k in range(out.shape[0]):
@@ -246,7 +247,7 @@ def operating_points(wheel_speed_rad_s, wheel_torque_nm, ratio, motor_accel_rad_
 
 
 # ---------------------------------------------------------------- one control interval (the env step)
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def ratio_path(ratio_start, ratio_command, t_s, rate_max, time_constant_s):
     """``(ratio, ratio rate)`` at time ``t_s`` after a step of the command to ``ratio_command``.
 
@@ -269,7 +270,7 @@ def ratio_path(ratio_start, ratio_command, t_s, rate_max, time_constant_s):
     return ratio_command - sign * e1 * decay, sign * e1 * decay / time_constant_s
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def ratio_command_for(ratio_start, ratio_end, dt_s, rate_max, time_constant_s):
     """The command that takes the ratio from ``ratio_start`` to ``ratio_end`` in ``dt_s`` (inverse of
     :func:`ratio_path`, which is monotone in the command); ``ratio_end`` when ``tau = 0`` or no move."""
@@ -297,7 +298,7 @@ def ratio_command_for(ratio_start, ratio_end, dt_s, rate_max, time_constant_s):
     return ratio_start + sign * (band + rate_max * (dt_s - u))
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def ratio_profile(ratio_start, ratio_end, dt_s, rate_max, time_constant_s, out):
     """The variator ratio at ``n = out.shape[0]`` uniform times ``0 .. dt_s`` (both ends), into ``out``.
 
@@ -313,7 +314,7 @@ def ratio_profile(ratio_start, ratio_end, dt_s, rate_max, time_constant_s, out):
     out[n - 1] = ratio_end
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def interval_ramp_rows(
     dt_s,
     v_start_mps,

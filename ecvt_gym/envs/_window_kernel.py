@@ -9,8 +9,10 @@ from __future__ import annotations
 
 from numba import njit
 
+from .._jit import HELPER, KERNEL
 
-@njit(cache=True, nogil=True, error_model="numpy")
+
+@njit(**KERNEL)
 def ramp_breakpoints(speed_rpm, torque_nm, min_speed_rpm, n_ramp, per, speed_out, torque_out):
     """Fill ``speed_out``/``torque_out`` (n_out,) from the ramp; speeds held at ``min_speed_rpm`` or above.
 
@@ -37,7 +39,7 @@ def ramp_breakpoints(speed_rpm, torque_nm, min_speed_rpm, n_ramp, per, speed_out
     return False
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def _interp_uniform(x, step, m, values, floor):
     """Linear interpolation at ``x`` in [0, 1] of ``max(values, floor)`` given at ``j * step`` (the last at
     1): ``slope (x - x_j) + y_j`` between the knots, a knot's value exactly at a knot."""

@@ -14,13 +14,14 @@ import math
 
 from numba import njit
 
+from ..._jit import KERNEL
 from .. import _layout as L
 
 #: columns of the reduced row
 N_REDUCED = 16
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def reduce_statistics(stats, out):
     """Reduce every row of ``stats`` (n, N_STAT) into the same row of ``out`` (n, N_REDUCED)."""
     for i in range(stats.shape[0]):

@@ -36,12 +36,13 @@ import math
 
 from numba import njit
 
+from ..._jit import HELPER, KERNEL
 from ...gear._mesh_stiffness_kernel import phase_cell, torque_coordinate
 from .. import _layout as L
 from .force_law import excitation_at
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def ramp_value(breakpoints, fraction):
     """Piecewise-linear value at ``fraction`` in [0, 1] of breakpoints spread uniformly over [0, 1].
 
@@ -64,7 +65,7 @@ def ramp_value(breakpoints, fraction):
     return breakpoints[i] * (1.0 - w) + breakpoints[i + 1] * w
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def constant_over(breakpoints, fraction_a, fraction_b):
     """True when the piecewise-linear ramp is constant over stretch fractions [a, b] (all breakpoints equal).
 
@@ -86,7 +87,7 @@ def constant_over(breakpoints, fraction_a, fraction_b):
     return True
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def blend_torque_row(table, ln_torque_grid, torque_abs_nm, out_row):
     """Row of the TVMS table at |torque| (linear in ln|T|, clamped as in ``mesh_stiffness_interp``).
 
@@ -103,7 +104,7 @@ def blend_torque_row(table, ln_torque_grid, torque_abs_nm, out_row):
         out_row[0, j] = (1.0 - ft) * table[i0, j] + ft * table[i0 + 1, j]
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def flank_pair(table, n_phase, i0, ft, phase):
     """Drive and coast stiffness at ``phase`` from table rows ``i0``, ``i0 + 1`` blended by ``ft`` (the
     arithmetic of :func:`mesh_stiffness_interp`, the torque coordinate found once for both flanks);
@@ -129,7 +130,7 @@ def flank_pair(table, n_phase, i0, ft, phase):
     return out, coast_value
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def tabulate_ste_grid(phase0, n_steps, p, excitation, grid_ste):
     """Excitation on the half-step grid of the mesh period from ``phase0``: ``grid_ste[:, m]`` = (e,
     de/dphase, b, db/dphase) (m, m per cycle) at phase ``phase0 + m / (2 n_steps)``, ``m = 0 .. 2 n_steps``
@@ -149,7 +150,7 @@ def tabulate_ste_grid(phase0, n_steps, p, excitation, grid_ste):
             grid_ste[r, n] = grid_ste[r, 0]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def tabulate_stiffness_grid(
     table, ln_torque_grid, torque_abs_nm, phase0, n_steps, row_table, row_grid, grid_k
 ):
@@ -174,7 +175,7 @@ def tabulate_stiffness_grid(
         grid_k[1, m] = k_coast
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def set_period_values(period_values, p, speed_bp_rpm, torque_bp_nm, fraction_a, fraction_b):
     """Fill the speed/torque entries of ``period_values`` for one mesh period at stretch fractions [a, b].
 
@@ -200,7 +201,7 @@ def set_period_values(period_values, p, speed_bp_rpm, torque_bp_nm, fraction_a, 
     return -1.0
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def stage_constants(stage, period_values):
     """The speed and torque entries of the three stage blocks, for a period at constant speed and torque."""
     for k in range(3):
@@ -212,7 +213,7 @@ def stage_constants(stage, period_values):
         stage[o + L.STAGE_FORCE_X] = period_values[L.PERIOD_FORCE_X]
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def _grid_stage(stage, o, m, mk, f_mesh, grid_ste, grid_k):
     """Phase entries of stage block ``o`` from excitation column ``m`` and stiffness column ``mk``."""
     stage[o + L.STAGE_STE] = grid_ste[0, m]
@@ -223,7 +224,7 @@ def _grid_stage(stage, o, m, mk, f_mesh, grid_ste, grid_k):
     stage[o + L.STAGE_K_COAST] = grid_k[1, mk]
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def stage_inputs_constant(stage, j, n_steps, f_mesh, grid_ste, grid_k):
     """Phase entries of the stage inputs of step ``j`` at constant speed and torque (grid loads only; the
     other entries were set once for the period by :func:`stage_constants`).
@@ -239,7 +240,7 @@ def stage_inputs_constant(stage, j, n_steps, f_mesh, grid_ste, grid_k):
     _grid_stage(stage, 2 * L.N_STAGE_VALUES, m2, mk2, f_mesh, grid_ste, grid_k)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def tabulate_period_stages(
     period_stage,
     n_steps,
@@ -294,7 +295,7 @@ def tabulate_period_stages(
 
 
 # a call, not inlined: only the rare split step forms blocks on the fly (compile time, not speed)
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def stage_block_at(
     out, o, phase, fraction, p, table, ln_torque_grid, excitation, speed_bp_rpm, torque_bp_nm, inv_masses
 ):
@@ -329,7 +330,7 @@ def stage_block_at(
     out[o + L.STAGE_FORCE_X] = torque_nm / p[L.P_BASE_RADIUS_P]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def stage_work_length(n_steps):
     """Length of the ``stage_work`` array of ``integrate_stretch`` for ``n_steps`` steps per period:
     the current step's 3 stage blocks, a ramped period's ``2 n_steps + 1`` and an event split's

@@ -22,12 +22,13 @@ import math
 
 from numba import njit
 
+from ..._jit import HELPER, KERNEL
 from .. import _layout as L
 from .force_law import contact_zone, mesh_deflection, rhs_stage
 from .stages import stage_block_at
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def rk4_step_stages(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp):
     """One RK4 step of ``h`` mesh cycles with the force law of ``zone_lock`` (see :func:`rhs_stage`), in place
     on ``s``, the stage inputs given as three consecutive blocks of ``stage`` from index ``o0``; returns the
@@ -58,7 +59,7 @@ def rk4_step_stages(s, h, stage, o0, p, zone_lock, k1, k2, k3, k4, tmp):
     )
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**KERNEL)
 def hermite_crossing(g0, g1, m0, m1):
     """Fraction theta in [0, 1] where the cubic Hermite interpolant crosses zero, given a sign change.
 
@@ -97,7 +98,7 @@ def hermite_crossing(g0, g1, m0, m1):
     return theta
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def event_crossing(s_end, ds_start, delta0, delta1, zone0, zone1, stage, o0, h, p):
     """Where a zone-locked step of ``h`` cycles from block ``o0`` left ``zone0``: ``(theta, zone_after)``.
 
@@ -141,7 +142,7 @@ def event_crossing(s_end, ds_start, delta0, delta1, zone0, zone1, stage, o0, h, 
     return theta, zone_after
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def split_stage_blocks(stage, o0, phase, theta, h_a, h_b, fraction0, dfraction, p, split_args):
     """The ``N_SPLIT_BLOCKS`` stage blocks of a step split at ``theta`` into sub-steps ``h_a``, ``h_b``, into
     ``split_args``' work array: the step's start and end blocks from the grid (``stage[o0]`` on), the inner
@@ -177,8 +178,7 @@ SPLIT_FROM_START = 0
 SPLIT_FROM_TRIAL = 1
 
 
-# error_model="numpy" as integrate_stretch (a division by zero gives inf or nan, reported by the status)
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def split_event_step(
     s, start, h, stage, o0, phase, fraction0, dfraction, p, split_args, delta0, rk4_work, first_step
 ):

@@ -40,6 +40,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..._jit import HELPER, KERNEL
 from .. import _layout as L
 from .force_law import (
     TWO_PI,
@@ -62,7 +63,7 @@ from .stages import (
 from .step import SPLIT_FROM_START, SPLIT_FROM_TRIAL, rk4_step_stages, split_event_step
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def _state_status(s, bound):
     total = 0.0
     for i in range(L.N_STATE):
@@ -74,7 +75,7 @@ def _state_status(s, bound):
     return L.STATUS_OK
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def _lyapunov_distance(s, twin, length_m, velocity_m_s):
     d2 = 0.0
     for i in range(L.N_DOF):
@@ -86,7 +87,7 @@ def _lyapunov_distance(s, twin, length_m, velocity_m_s):
     return math.sqrt(d2)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def _twin_velocity_scale(p, speed_bp_rpm, fraction, length_m):
     """Velocity scale of the Lyapunov distance (m/s): the length scale times the mesh angular frequency at
     stretch ``fraction``."""
@@ -94,7 +95,7 @@ def _twin_velocity_scale(p, speed_bp_rpm, fraction, length_m):
     return length_m * TWO_PI * f_mesh
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def _seed_twin(twin, state, lyapunov_d0, length_m, velocity_m_s):
     """Twin of ``state`` at scaled distance ``lyapunov_d0`` along the fixed direction (1, ..., 1) / sqrt(n).
 
@@ -107,7 +108,7 @@ def _seed_twin(twin, state, lyapunov_d0, length_m, velocity_m_s):
         twin[i] = state[i] + w * velocity_m_s
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def _record_step(sums, x, delta, half_backlash, dte_shift):
     """The running statistics ``sums`` = (dte_sum, dte_sqsum, dte_min, dte_max, n_separated, n_back,
     n_samples) after one recorded step with the DTE ``x`` (m, finite: min and max are branch-free) and the
@@ -129,7 +130,7 @@ def _record_step(sums, x, delta, half_backlash, dte_shift):
     )
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def _store_mesh_step(mesh_steps, j, state, stages, o_end, p):
     """Column ``j`` of ``mesh_steps`` (3, n_steps): the contact deflection f(delta) (m), the normal mesh force
     F_n (N) and T / r_bp (N) at the end of a recorded step, from the force law with the step end's stage
@@ -141,7 +142,7 @@ def _store_mesh_step(mesh_steps, j, state, stages, o_end, p):
     mesh_steps[2, j] = stages[o_end + L.STAGE_FORCE_X]
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def _record_step_end(
     sums, state, delta, half_backlash, dte_shift, mesh_steps, j, stages, o0, p, trajectory, k_rec
 ):
@@ -156,7 +157,7 @@ def _record_step_end(
     return sums, i_traj
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def _add_mesh_period(out_stats, mesh_steps, n, inv_cos_beta_b):
     """Add the first ``n`` columns of ``mesh_steps`` (see :func:`_store_mesh_step`) to the mesh statistics
     of ``out_stats``: sums and extremes of the contact deflection and the mesh force, the sum of the static
@@ -190,7 +191,7 @@ def _add_mesh_period(out_stats, mesh_steps, n, inv_cos_beta_b):
     out_stats[L.ST_STATIC_FORCE_SUM] += force_x_sum * inv_cos_beta_b
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**KERNEL, inline="always")
 def _store_sample(out_trajectory, out_trajectory_time, i_traj, state, time, k_rec, trajectory_every):
     """Store ``state`` and ``time`` as trajectory row ``i_traj`` when ``k_rec`` (the recorded step's number
     from 1) is a multiple of ``trajectory_every`` > 0 and a row is left; returns the next row."""
@@ -202,7 +203,7 @@ def _store_sample(out_trajectory, out_trajectory_time, i_traj, state, time, k_re
     return i_traj
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**HELPER)
 def _write_stats(out_stats, dte_shift, sums):
     dte_sum, dte_sqsum, dte_min, dte_max, n_separated, n_back, n_samples = sums
     out_stats[L.ST_DTE_SHIFT] = dte_shift
@@ -215,10 +216,9 @@ def _write_stats(out_stats, dte_shift, sums):
     out_stats[L.ST_N_SAMPLES] = n_samples
 
 
-# error_model="numpy": a division by zero gives inf or nan (the kernel reports a non-finite state by its
-# status) instead of raising; without the exception path of every division the first compilation is
-# about 5 s shorter, the results are the same bit for bit
-@njit(cache=True, nogil=True, error_model="numpy")
+# KERNEL's error_model="numpy": a division by zero gives inf or nan, reported by the status code; without the
+# exception path of every division the first compilation is about 5 s shorter, the results the same
+@njit(**KERNEL)
 def integrate_stretch(
     state,
     phase0,

@@ -32,6 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..._jit import HELPER, KERNEL
 from .. import _layout as L
 from .force_law import contact_zone, mesh_deflection, rhs_stage
 from .stages import (
@@ -45,7 +46,7 @@ from .stages import (
 from .step import event_crossing, split_stage_blocks
 
 
-@njit(cache=True, nogil=True)
+@njit(**HELPER)
 def zone_mesh_terms(stage, o, p, zone):
     """Mesh stiffness and damping (N/m, N s/m) that act in ``zone`` at stage block ``stage[o]``."""
     if zone == L.ZONE_DRIVE:
@@ -55,7 +56,7 @@ def zone_mesh_terms(stage, o, p, zone):
     return 0.0, p[L.P_C_MESH] * p[L.P_GAP_DAMPING]
 
 
-@njit(cache=True, nogil=True)
+@njit(**HELPER)
 def tangent_rhs(u, stage, o, p, zone, du):
     """The linearised right-hand side ``du = A u`` (per mesh cycle) in ``zone`` at stage block ``stage[o]``.
 
@@ -85,7 +86,7 @@ def tangent_rhs(u, stage, o, p, zone, du):
     du[L.S_V_X] = -f * cb * q_e
 
 
-@njit(cache=True, nogil=True)
+@njit(**HELPER)
 def tangent_trace(stage, o, p, zone):
     """Trace of the Jacobian ``A`` (per mesh cycle) in ``zone`` at stage block ``stage[o]``."""
     _, c_mesh = zone_mesh_terms(stage, o, p, zone)
@@ -103,7 +104,7 @@ def tangent_trace(stage, o, p, zone):
     )
 
 
-@njit(cache=True, nogil=True)
+@njit(**HELPER)
 def rk4_tangent_step(s, phi, h, stage, o0, p, zone_lock, work):
     """One RK4 step of the state (the arithmetic of :func:`.step.rk4_step_stages`) and of the columns of
     ``phi`` (N_STATE, N_STATE), each stage's tangent in the zone of that stage's state (or ``zone_lock``).
@@ -163,7 +164,7 @@ def rk4_tangent_step(s, phi, h, stage, o0, p, zone_lock, work):
     )
 
 
-@njit(cache=True, nogil=True)
+@njit(**HELPER)
 def apply_saltation(s, phi, stage, o, p, zone_before, zone_after, work):
     """Multiply ``phi`` by the saltation matrix of a crossing from ``zone_before`` to ``zone_after`` at the
     event state ``s`` (stage block ``stage[o]`` at the event phase); returns ``ln|det S|``.
@@ -195,7 +196,7 @@ def apply_saltation(s, phi, stage, o, p, zone_before, zone_after, work):
     return math.log(abs(rate_after / rate_before)) if rate_after != 0.0 else -np.inf
 
 
-@njit(cache=True, nogil=True)
+@njit(**HELPER)
 def tangent_event_step(s, phi, start, phi_start, h, stage, o0, phase, p, split_args, delta0, work, out_event):
     """A grid step whose contact zone changed, with its columns: the arithmetic of
     :func:`.step.split_event_step` for the state, the columns through the two zone-locked sub-steps and the
@@ -241,7 +242,7 @@ def tangent_event_step(s, phi, start, phi_start, h, stage, o0, phase, p, split_a
     return mesh_deflection(s, e1, cb, sb)
 
 
-@njit(cache=True, nogil=True)
+@njit(**HELPER)
 def _orthonormalise(phi, scale, log_r):
     """Modified Gram-Schmidt on the columns of ``phi`` in the coordinates ``phi / scale`` (row-wise);
     ``ln R_ii`` added to ``log_r``, the orthonormal columns (scaled back) left in ``phi``."""
@@ -270,7 +271,7 @@ def _orthonormalise(phi, scale, log_r):
             phi[i, c] *= scale[i]
 
 
-@njit(cache=True, nogil=True)
+@njit(**KERNEL)
 def integrate_tangent(
     state,
     phi,
