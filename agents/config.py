@@ -1,7 +1,8 @@
 """Hyperparameter files of :mod:`ecvt_gym_agents.train`: the rl-baselines3-zoo YAML layout, read safely.
 
-A file holds one top-level key per environment id; its block mixes the PPO constructor arguments
-(:data:`PPO_KEYS`) with the keys of this package (:data:`OWN_KEYS`: vector env size, budget, cycles, env
+A file holds one top-level key per environment id; its block names the algorithm (``algo: PPO`` or
+``algo: SAC``, :data:`ALGOS`; PPO when absent) and mixes that algorithm's constructor arguments
+(:data:`ALGO_KEYS`) with the keys of this package (:data:`OWN_KEYS`: vector env size, budget, cycles, env
 keywords and per-env variants, evaluation and checkpoint periods).  :func:`load_hyperparams` checks every
 value by name and fills in the defaults; :func:`hyperparams_for_yaml` turns the resolved block back into a
 file that :func:`load_hyperparams` reads to the same values (a run directory's ``config.yml``).
@@ -20,19 +21,28 @@ import yaml
 from ecvt_gym._validation import check_int_range, check_range
 
 __all__ = [
+    "ALGOS",
+    "ALGO_KEYS",
     "DEFAULT_CONFIG",
+    "DEFAULT_CONFIGS",
     "ENV_ID",
     "OWN_KEYS",
     "PPO_KEYS",
+    "SAC_KEYS",
+    "algo_class",
+    "algo_kwargs",
     "check_batch_size",
     "hyperparams_for_yaml",
     "load_hyperparams",
-    "ppo_kwargs",
     "schedule_objects",
 ]
 
 ENV_ID = "ECVTGear-v0"
-DEFAULT_CONFIG = Path(__file__).with_name("hyperparams") / "ppo.yml"
+#: the algorithms a hyperparameter file can name (``algo:``), as Stable-Baselines3 spells them
+ALGOS = ("PPO", "SAC")
+#: the shipped hyperparameter file of each algorithm
+DEFAULT_CONFIGS = {algo: Path(__file__).with_name("hyperparams") / f"{algo.lower()}.yml" for algo in ALGOS}
+DEFAULT_CONFIG = DEFAULT_CONFIGS["PPO"]
 
 #: keys of a hyperparameter block passed through to the ``PPO`` constructor
 PPO_KEYS = {
@@ -54,8 +64,30 @@ PPO_KEYS = {
     "sde_sample_freq",
     "policy_kwargs",
 }
+#: keys of a hyperparameter block passed through to the ``SAC`` constructor
+SAC_KEYS = {
+    "policy",
+    "learning_rate",
+    "buffer_size",
+    "learning_starts",
+    "batch_size",
+    "tau",
+    "gamma",
+    "train_freq",
+    "gradient_steps",
+    "ent_coef",
+    "target_update_interval",
+    "target_entropy",
+    "use_sde",
+    "sde_sample_freq",
+    "use_sde_at_warmup",
+    "policy_kwargs",
+}
+#: constructor keys of each algorithm
+ALGO_KEYS = {"PPO": PPO_KEYS, "SAC": SAC_KEYS}
 #: keys of a hyperparameter block read by this package
 OWN_KEYS = {
+    "algo",
     "n_envs",
     "n_timesteps",
     "normalize",
@@ -70,6 +102,7 @@ OWN_KEYS = {
 }
 _NORMALIZE_KEYS = {"norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon"}
 _DEFAULTS: dict[str, Any] = {
+    "algo": "PPO",
     "n_envs": 1,
     "policy": "MlpPolicy",
     "normalize": False,
@@ -197,31 +230,43 @@ def load_hyperparams(path: str | Path = DEFAULT_CONFIG, env_id: str = ENV_ID) ->
     block = data[env_id]
     if not isinstance(block, dict):
         raise ValueError(f"config {str(path)!r}: {env_id} must be a mapping of hyperparameters")
-    unknown = set(block) - PPO_KEYS - OWN_KEYS
+    algo = block.get("algo", _DEFAULTS["algo"])
+    if not isinstance(algo, str) or algo.upper() not in ALGOS:
+        raise ValueError(f"config {str(path)!r}: algo must be one of {', '.join(ALGOS)}, got {algo!r}")
+    algo = algo.upper()
+    unknown = set(block) - ALGO_KEYS[algo] - OWN_KEYS
     if unknown:
         raise ValueError(
-            f"config {str(path)!r}: unknown hyperparameter(s) {sorted(unknown)}; "
-            f"allowed: {sorted(PPO_KEYS | OWN_KEYS)}"
+            f"config {str(path)!r}: unknown {algo} hyperparameter(s) {sorted(unknown)}; "
+            f"allowed: {sorted(ALGO_KEYS[algo] | OWN_KEYS)}"
         )
     if "n_timesteps" not in block:
         raise ValueError(f"config {str(path)!r}: n_timesteps is required")
-    hp = {**_DEFAULTS, **block}
+    hp = {**_DEFAULTS, **block, "algo": algo}
     hp["n_timesteps"] = check_int_range("n_timesteps", hp["n_timesteps"], 1)
     hp["n_envs"] = check_int_range("n_envs", hp["n_envs"], 1, 256)
-    for key in ("n_steps", "batch_size", "n_epochs"):
+    for key in ("n_steps", "batch_size", "n_epochs", "buffer_size", "train_freq", "target_update_interval"):
         if key in hp:
             hp[key] = check_int_range(key, hp[key], 1)
+    for key in ("learning_starts", "gradient_steps"):
+        if key in hp:
+            hp[key] = check_int_range(key, hp[key], 0 if key == "learning_starts" else -1)
     for key in ("eval_freq", "checkpoint_freq"):
         hp[key] = check_int_range(key, hp[key], 0)
     hp["n_eval_episodes"] = check_int_range("n_eval_episodes", hp["n_eval_episodes"], 1, 1000)
-    for key in ("gamma", "gae_lambda"):
+    for key in ("gamma", "gae_lambda", "tau"):
         if key in hp:
             hp[key] = check_range(key, hp[key], 0.0, 1.0)
     for key in ("learning_rate", "clip_range"):
         if key in hp:
             hp[key] = _number_or_schedule(key, hp[key])
+    if isinstance(hp.get("ent_coef"), str):  # SAC's learned temperature: "auto" or "auto_<initial>"
+        if algo != "SAC" or not re.fullmatch(r"auto(_[0-9.eE+-]+)?", hp["ent_coef"]):
+            raise ValueError(
+                f"ent_coef must be a number (or, for SAC, 'auto[_<initial>]'), got {hp['ent_coef']!r}"
+            )
     for key in ("ent_coef", "vf_coef", "max_grad_norm"):
-        if key in hp:
+        if key in hp and not isinstance(hp[key], str):
             hp[key] = check_range(key, hp[key], 0.0, math.inf)
     normalize = _parse_option(hp["normalize"], "normalize")
     if normalize is True:
@@ -266,13 +311,23 @@ def check_batch_size(hp: dict[str, Any]) -> None:
         )
 
 
-def ppo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
-    """The ``PPO`` constructor keywords of a resolved block (``policy`` apart: it is positional)."""
-    return {k: v for k, v in hp.items() if k in PPO_KEYS and k != "policy"}
+def algo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
+    """The constructor keywords of the block's algorithm (``policy`` apart: it is positional)."""
+    keys = ALGO_KEYS[hp["algo"]]
+    return {k: v for k, v in hp.items() if k in keys and k != "policy"}
+
+
+def algo_class(algo: str) -> Any:
+    """The Stable-Baselines3 class of ``algo`` (``"PPO"`` or ``"SAC"``), imported on demand."""
+    import stable_baselines3
+
+    if algo not in ALGOS:
+        raise ValueError(f"algo must be one of {', '.join(ALGOS)}, got {algo!r}")
+    return getattr(stable_baselines3, algo)
 
 
 def schedule_objects(hp: dict[str, Any] | None) -> dict[str, Any]:
-    """``custom_objects`` for ``PPO.load``: the schedules of ``hp``, not the pickled ones of the file.
+    """``custom_objects`` for ``PPO.load``/``SAC.load``: the schedules of ``hp``, not the pickled ones.
 
     A saved model holds its learning-rate and clip-range schedules pickled, by reference to the module that
     defined them (this one, under the name it was imported as: ``agents`` in the repository,
@@ -284,7 +339,7 @@ def schedule_objects(hp: dict[str, Any] | None) -> dict[str, Any]:
         return {"learning_rate": 0.0, "lr_schedule": _constant_zero, "clip_range": _constant_zero}
     objects = {key: hp[key] for key in ("learning_rate", "clip_range") if key in hp}
     if "learning_rate" in objects:
-        objects["lr_schedule"] = objects["learning_rate"]  # rebuilt from learning_rate by PPO._setup_model
+        objects["lr_schedule"] = objects["learning_rate"]  # rebuilt from learning_rate by _setup_model
     return objects
 
 

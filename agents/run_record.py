@@ -1,11 +1,15 @@
 """What a training run keeps on disk so that it can be resumed from any moment, and the exported model layout.
 
 A run directory (``RUN_DIR``) is resumable as long as it holds ``config.yml``, ``run.json`` and one saved
-policy: a checkpoint ``checkpoints/ppo_<steps>_steps.zip`` or the final ``model.zip``, each with its
-VecNormalize statistics.  Training writes ``run.json`` when it starts and rewrites it at every checkpoint, and
-it writes every file of a saved policy through a temporary file renamed into place (``os.replace``: atomic on
-one file system), the statistics before the model.  A process killed at any moment therefore leaves either a
-complete checkpoint or none of it, and the newest complete one is where :func:`resume_point` continues.
+policy: a checkpoint ``checkpoints/<algo>_<steps>_steps.zip`` (``ppo_`` or ``sac_``) or the final
+``model.zip``, each with its VecNormalize statistics.  An off-policy run (SAC) also saves its replay buffer
+beside the newest policy (``<algo>_replay_buffer_<steps>_steps.pkl``, ``replay_buffer.pkl``; the older
+checkpoints' buffers are deleted): a resume continues with the transitions it had, and a policy whose buffer
+is missing still resumes, with an empty buffer.  Training writes ``run.json`` when it starts and rewrites it
+at every checkpoint, and it writes every file of a saved policy through a temporary file renamed into place
+(``os.replace``: atomic on one file system), the statistics before the model.  A process killed at any moment
+therefore leaves either a complete checkpoint or none of it, and the newest complete one is where
+:func:`resume_point` continues.
 
 ``run.json`` (:class:`RunRecord`) holds the run's identity (seed, vector env, cycles, env keywords, versions,
 machine) and one entry per session::
@@ -43,6 +47,7 @@ __all__ = [
     "StopRequest",
     "TrainingInterrupted",
     "checkpoint_paths",
+    "replay_buffer_path",
     "export_model",
     "model_paths",
     "resume_point",
@@ -52,7 +57,7 @@ __all__ = [
     "write_json_atomic",
 ]
 
-_CHECKPOINT = re.compile(r"ppo_(\d+)_steps\.zip")
+_CHECKPOINT = re.compile(r"([a-z]+)_(\d+)_steps\.zip")
 _STATUSES = ("running", "finished", "interrupted", "killed", "failed")
 
 
@@ -73,25 +78,45 @@ def write_json_atomic(path: str | Path, data: Any) -> None:
 
 
 def save_policy(model: Any, zip_path: Path, vecnormalize_path: Path) -> None:
-    """Save an SB3 model and its VecNormalize statistics (if any), each atomically, the statistics first.
-
-    The model file is written last, so its presence means the pair is complete.
+    """Save an SB3 model, its VecNormalize statistics (if any) and an off-policy model's replay buffer
+    (:func:`replay_buffer_path`), each atomically, the model last: its presence means the set is complete.
     """
     vecnorm = model.get_vec_normalize_env()
     if vecnorm is not None:
         tmp = _temporary(vecnormalize_path)
         vecnorm.save(str(tmp))
         os.replace(tmp, vecnormalize_path)
+    if getattr(model, "replay_buffer", None) is not None:
+        buffer_path = replay_buffer_path(zip_path)
+        tmp = _temporary(buffer_path)
+        with tmp.open("wb") as fh:
+            model.save_replay_buffer(fh)
+        os.replace(tmp, buffer_path)
     tmp = _temporary(zip_path)
     with tmp.open("wb") as fh:
         model.save(fh)
     os.replace(tmp, zip_path)
 
 
-def checkpoint_paths(run_dir: Path, timesteps: int) -> tuple[Path, Path]:
-    """``(model, VecNormalize)`` paths of the checkpoint at ``timesteps`` (SB3 CheckpointCallback's names)."""
+def checkpoint_paths(run_dir: Path, timesteps: int, algo: str = "PPO") -> tuple[Path, Path]:
+    """``(model, VecNormalize)`` paths of the checkpoint at ``timesteps`` (SB3 CheckpointCallback's names,
+    prefixed with the algorithm: ``ppo_<steps>_steps.zip``, ``sac_<steps>_steps.zip``)."""
     ckpt_dir = Path(run_dir) / "checkpoints"
-    return ckpt_dir / f"ppo_{timesteps}_steps.zip", ckpt_dir / f"ppo_vecnormalize_{timesteps}_steps.pkl"
+    prefix = algo.lower()
+    return (
+        ckpt_dir / f"{prefix}_{timesteps}_steps.zip",
+        ckpt_dir / f"{prefix}_vecnormalize_{timesteps}_steps.pkl",
+    )
+
+
+def replay_buffer_path(zip_path: Path) -> Path:
+    """The replay buffer saved with a policy: ``<algo>_replay_buffer_<steps>_steps.pkl`` beside a checkpoint
+    ``<algo>_<steps>_steps.zip`` (CheckpointCallback's name), ``replay_buffer.pkl`` beside ``model.zip``."""
+    zip_path = Path(zip_path)
+    match = _CHECKPOINT.fullmatch(zip_path.name)
+    if match:
+        return zip_path.with_name(f"{match.group(1)}_replay_buffer_{match.group(2)}_steps.pkl")
+    return zip_path.with_name("replay_buffer.pkl")
 
 
 def saved_timesteps(zip_path: Path) -> int:
@@ -100,7 +125,7 @@ def saved_timesteps(zip_path: Path) -> int:
         return int(json.loads(archive.read("data"))["num_timesteps"])
 
 
-def resume_point(run_dir: Path, needs_vecnormalize: bool) -> tuple[Path, Path | None, int]:
+def resume_point(run_dir: Path, needs_vecnormalize: bool, algo: str = "PPO") -> tuple[Path, Path | None, int]:
     """The newest complete saved policy of a run: ``(model path, VecNormalize path or None, timesteps)``.
 
     Candidates are the checkpoints (timesteps from their names) and the final ``model.zip`` (timesteps read
@@ -108,11 +133,12 @@ def resume_point(run_dir: Path, needs_vecnormalize: bool) -> tuple[Path, Path | 
     is incomplete and skipped.
     """
     found: list[tuple[int, Path, Path | None]] = []
-    for path in (run_dir / "checkpoints").glob("ppo_*_steps.zip"):
+    prefix = algo.lower()
+    for path in (run_dir / "checkpoints").glob(f"{prefix}_*_steps.zip"):
         match = _CHECKPOINT.fullmatch(path.name)
-        if match:
-            steps = int(match.group(1))
-            found.append((steps, path, checkpoint_paths(run_dir, steps)[1]))
+        if match and match.group(1) == prefix:
+            steps = int(match.group(2))
+            found.append((steps, path, checkpoint_paths(run_dir, steps, algo)[1]))
     final = run_dir / "model.zip"
     if final.is_file():
         found.append((saved_timesteps(final), final, run_dir / "vecnormalize.pkl"))
@@ -124,7 +150,7 @@ def resume_point(run_dir: Path, needs_vecnormalize: bool) -> tuple[Path, Path | 
     if not complete:
         what = "with its VecNormalize statistics " if needs_vecnormalize and found else ""
         raise ValueError(
-            f"resume: no checkpoint ppo_<steps>_steps.zip and no model.zip {what}in {str(run_dir)!r}"
+            f"resume: no checkpoint {prefix}_<steps>_steps.zip and no model.zip {what}in {str(run_dir)!r}"
         )
     steps, path, vecnorm = max(complete, key=lambda item: item[0])
     return path, vecnorm, steps
@@ -161,7 +187,7 @@ class RunRecord:
         """The record of a new run (not written yet)."""
         data = {
             "env_id": hp["env_id"],
-            "algo": "PPO",
+            "algo": hp["algo"],
             "seed": seed,
             "vec_env": vec_env,
             "n_envs": hp["n_envs"],
@@ -315,7 +341,8 @@ def run_keeper(run_dir: Path, record: RunRecord, checkpoint_freq: int, stop: Sto
     from stable_baselines3.common.callbacks import BaseCallback
 
     class RunKeeper(BaseCallback):
-        """Checkpoints after the PPO update that follows each ``checkpoint_freq`` timesteps, the run record
+        """Checkpoints after the update (PPO: of a rollout; SAC: of a ``train_freq`` step) that follows
+        each ``checkpoint_freq`` timesteps, the run record
         rewritten with each, and a requested stop honoured at the next environment step.
 
         ``trained_at`` is the timestep count of the last completed update (the policy has learnt from every
@@ -354,9 +381,11 @@ def run_keeper(run_dir: Path, record: RunRecord, checkpoint_freq: int, stop: Sto
                 self.checkpoint()
 
         def checkpoint(self) -> None:
-            """Save the policy of the last completed update as ``ppo_<trained_at>_steps`` and record it."""
+            """Save the policy of the last completed update as ``<algo>_<trained_at>_steps`` and record it
+            (an off-policy model's replay buffer with it, the previous checkpoint's buffer deleted)."""
             steps = self.trained_at
-            zip_path, vecnorm_path = checkpoint_paths(run_dir, steps)
+            previous = self.saved_at
+            zip_path, vecnorm_path = checkpoint_paths(run_dir, steps, type(self.model).__name__)
             counter = self.model.num_timesteps
             self.model.num_timesteps = steps  # the steps of an interrupted rollout were not learnt from
             try:
@@ -364,6 +393,9 @@ def run_keeper(run_dir: Path, record: RunRecord, checkpoint_freq: int, stop: Sto
             finally:
                 self.model.num_timesteps = counter
             self.saved_at = steps
+            if previous != steps:
+                old = replay_buffer_path(checkpoint_paths(run_dir, previous, type(self.model).__name__)[0])
+                old.unlink(missing_ok=True)
             record.saved(steps, self.wall_s(), checkpoint=str(zip_path.relative_to(run_dir)))
             record.write()
 

@@ -1,29 +1,33 @@
-"""PPO training on ``ECVTGear-v0`` with Stable-Baselines3 (rl-baselines3-zoo style hyperparameter files).
+"""PPO or SAC training on ``ECVTGear-v0`` with Stable-Baselines3 (rl-baselines3-zoo style hyperparameters).
 
 Command line::
 
-    python -m ecvt_gym_agents.train --config agents/hyperparams/ppo.yml --seed 0 [--n-timesteps N]
-        [--n-envs K] [--log-dir runs/] [--vec-env batched|dummy|subproc] [--export agents/models/ppo_ecvt]
-        [--resume RUN_DIR]
+    python -m ecvt_gym_agents.train [--algo PPO|SAC] [--config agents/hyperparams/ppo.yml] --seed 0
+        [--n-timesteps N] [--n-envs K] [--log-dir runs/] [--vec-env batched|dummy|subproc]
+        [--export agents/models/ppo_ecvt] [--resume RUN_DIR]
 
-(or ``ecvt-gym train`` with the same options; ``python -m agents.train`` from the repository root).  A run
-directory holds::
+(or ``ecvt-gym train`` with the same options; ``python -m agents.train`` from the repository root).  The
+algorithm is the file's ``algo:`` key (PPO when absent); ``--algo`` alone picks the shipped file of that
+algorithm (``hyperparams/ppo.yml``, ``hyperparams/sac.yml``) and, with ``--config``, must agree with it.  Both
+algorithms take the same path through this module (:func:`.config.algo_class`, :func:`.config.algo_kwargs`).
+A run directory holds::
 
     RUN_DIR/config.yml              the resolved hyperparameters of the run
     RUN_DIR/run.json                seed, budget, versions; per session the command, status, timesteps, fps
     RUN_DIR/model.zip               the final model
     RUN_DIR/vecnormalize.pkl        the VecNormalize statistics that go with it
-    RUN_DIR/checkpoints/            model + VecNormalize checkpoints (resume: the newest, or model.zip)
+    RUN_DIR/checkpoints/            model + VecNormalize checkpoints (resume: the newest, or model.zip);
+                                    SAC: the replay buffer of the newest one (and replay_buffer.pkl)
     RUN_DIR/eval/                   EvalCallback log (evaluations.npz) and best_model.zip on the eval cycle
     RUN_DIR/monitor/                per-env Monitor CSVs (episode returns and lengths)
     RUN_DIR/tb/                     TensorBoard logs (``tensorboard --logdir RUN_DIR/tb``)
 
-A run can be resumed from any moment (:mod:`.run_record`): ``run.json`` is written when training starts and
-at every checkpoint, and every saved policy is written whole or not at all.  A checkpoint is taken after the
-PPO update that follows each ``checkpoint_freq`` timesteps, so ``ppo_<S>_steps.zip`` is the policy trained on
-the first ``S`` timesteps.  Ctrl-C (SIGINT) stops training at the next environment step and saves such a
-checkpoint of the last completed update (a second Ctrl-C interrupts at once and saves what there is); the
-command line then prints one line and exits with 130.
+A run can be resumed from any moment (:mod:`.run_record`): ``run.json`` is written when training starts and at
+every checkpoint, and every saved policy is written whole or not at all.  A checkpoint is taken after the
+update that follows each ``checkpoint_freq`` timesteps, so ``ppo_<S>_steps.zip`` (``sac_<S>_steps.zip``) is
+the policy trained on the first ``S`` timesteps.  Ctrl-C (SIGINT) stops training at the next environment step
+and saves such a checkpoint of the last completed update (a second Ctrl-C interrupts at once and saves what
+there is); the command line then prints one line and exits with 130.
 
 ``--export BASE`` copies the final model to ``BASE.zip``, ``BASE_vecnormalize.pkl`` and ``BASE.json`` (the run
 record), the layout :func:`ecvt_gym_agents.evaluate.load_trained_policy` reads; the paths are checked before
@@ -45,19 +49,22 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
-import numpy as np
 import yaml
 
 from ecvt_gym._validation import check_choice, check_int_range
 
 from ._cli import check_writable_dir, check_writable_file, command_main
+from .callbacks import has_rich, monitoring_callbacks, progress_callback
 from .config import (
+    ALGOS,
     DEFAULT_CONFIG,
+    DEFAULT_CONFIGS,
     ENV_ID,
+    algo_class,
+    algo_kwargs,
     check_batch_size,
     hyperparams_for_yaml,
     load_hyperparams,
-    ppo_kwargs,
     schedule_objects,
 )
 from .run_record import (
@@ -66,6 +73,7 @@ from .run_record import (
     TrainingInterrupted,
     export_model,
     model_paths,
+    replay_buffer_path,
     resume_point,
     run_keeper,
     save_policy,
@@ -199,45 +207,20 @@ def _vec_env(
 # ----------------------------------------------------------------------------------------------------------
 # callbacks
 # ----------------------------------------------------------------------------------------------------------
-def _progress_callback():
-    """SB3's rich progress bar when ``rich`` is installed, else an equivalent plain-tqdm callback."""
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    class TqdmProgressCallback(BaseCallback):
-        """Progress bar over the timesteps of this ``learn`` call, with plain ``tqdm``."""
-
-        def _on_training_start(self) -> None:
-            from tqdm.auto import tqdm
-
-            total = self.locals["total_timesteps"] - self.model.num_timesteps
-            self.pbar = tqdm(total=total, unit="step", desc="PPO", dynamic_ncols=True)
-
-        def _on_step(self) -> bool:
-            self.pbar.update(self.training_env.num_envs)
-            return True
-
-        def _on_training_end(self) -> None:
-            self.pbar.close()
-
-    return TqdmProgressCallback()
-
-
-def _has_rich() -> bool:
-    try:
-        import rich  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def _new_run_dir(log_dir: Path, env_id: str, seed: int) -> Path:
+def _new_run_dir(log_dir: Path, env_id: str, algo: str, seed: int) -> Path:
     log_dir.mkdir(parents=True, exist_ok=True)
     k = 1
-    while (log_dir / f"{env_id}_ppo_seed{seed}_{k}").exists():
+    name = f"{env_id}_{algo.lower()}_seed{seed}"
+    while (log_dir / f"{name}_{k}").exists():
         k += 1
-    run_dir = log_dir / f"{env_id}_ppo_seed{seed}_{k}"
+    run_dir = log_dir / f"{name}_{k}"
     run_dir.mkdir()
     return run_dir
+
+
+def _check_algo(algo: str | None, hp: dict[str, Any], config: str | Path) -> None:
+    if algo is not None and hp["algo"] != algo:
+        raise ValueError(f"algo {algo} does not match the algo {hp['algo']} of config {str(config)!r}")
 
 
 def _end_unfinished(record: RunRecord, keeper: Any, start_steps: int, status: str) -> int:
@@ -267,7 +250,7 @@ def _close_quietly(*venvs: Any) -> None:
 # training
 # ----------------------------------------------------------------------------------------------------------
 def train(
-    config: str | Path = DEFAULT_CONFIG,
+    config: str | Path | None = None,
     seed: int = 0,
     n_timesteps: int | None = None,
     n_envs: int | None = None,
@@ -280,13 +263,16 @@ def train(
     torch_threads: int = 1,
     verbose: int = 0,
     command: str | None = None,
+    algo: str | None = None,
 ) -> Path:
-    """Train (or resume) PPO on ``env_id``; returns the run directory.
+    """Train (or resume) PPO or SAC on ``env_id``; returns the run directory.
 
-    :param config: zoo-style YAML hyperparameter file (see :func:`load_hyperparams`); ignored on resume,
-        where the run's own ``config.yml`` is used.
-    :param seed: seed of PPO, of the vectorised envs (env ``i`` gets ``seed + i``) and of the eval env
-        (``seed + 10_000``).
+    :param config: zoo-style YAML hyperparameter file (see :func:`load_hyperparams`; default: the shipped
+        file of ``algo``); ignored on resume, where the run's own ``config.yml`` is used.
+    :param algo: ``"PPO"`` or ``"SAC"`` (any case): checked against the file's ``algo`` key; ``None``: the
+        file's algorithm.
+    :param seed: seed of the algorithm, of the vectorised envs (env ``i`` gets ``seed + i``) and of the eval
+        env (``seed + 10_000``).
     :param n_timesteps: total timesteps of the run (overrides the file); on resume, the new total target.
     :param n_envs: number of parallel envs (overrides the file; not changeable on resume).
     :param log_dir: parent folder of new run directories.
@@ -306,8 +292,8 @@ def train(
     :raises TrainingInterrupted: after Ctrl-C, once the run directory is saved for a resume.
     """
     try:
+        import stable_baselines3  # noqa: F401  (the 'train' extra is there)
         import torch
-        from stable_baselines3 import PPO  # noqa: F401  (the 'train' extra is there)
     except ImportError as exc:  # pragma: no cover - depends on the install
         raise ImportError(
             f"training needs the 'train' extra (stable-baselines3, torch): "
@@ -318,6 +304,10 @@ def train(
     vec_env = str(check_choice("vec_env", vec_env, VEC_ENVS))
     torch_threads = check_int_range("torch_threads", torch_threads, 1, 256)
     verbose = check_int_range("verbose", verbose, 0, 2)
+    if algo is not None:
+        algo = str(check_choice("algo", str(algo).upper(), ALGOS))
+    if config is None:
+        config = DEFAULT_CONFIGS[algo or "PPO"]
     if command is None:
         command = shlex.join([*PROG.split(), *sys.argv[1:]])
     if export is not None:
@@ -329,14 +319,18 @@ def train(
         record = RunRecord.load(run_dir)
         check_writable_dir("resume", run_dir)
         hp = load_hyperparams(run_dir / "config.yml", env_id)
+        _check_algo(algo, hp, run_dir / "config.yml")
         seed = int(record.data["seed"])
         vec_env = record.data.get("vec_env", vec_env)
         if n_envs is not None and n_envs != hp["n_envs"]:
             raise ValueError(f"n_envs cannot change on resume (run has {hp['n_envs']}, got {n_envs})")
-        resume_from, vecnorm_path, start_steps = resume_point(run_dir, hp["normalize"] is not None)
+        resume_from, vecnorm_path, start_steps = resume_point(
+            run_dir, hp["normalize"] is not None, hp["algo"]
+        )
     else:
         check_writable_dir("log_dir", log_dir)
         hp = load_hyperparams(config, env_id)
+        _check_algo(algo, hp, config)
         if n_envs is not None:
             hp["n_envs"] = check_int_range("n_envs", n_envs, 1, 256)
         resume_from, vecnorm_path, start_steps = None, None, 0
@@ -346,7 +340,7 @@ def train(
 
     torch.set_num_threads(torch_threads)
     if resume is None:
-        run_dir = _new_run_dir(Path(log_dir), env_id, seed)
+        run_dir = _new_run_dir(Path(log_dir), env_id, hp["algo"], seed)
         record = RunRecord.new(run_dir, hp=hp, seed=seed, vec_env=vec_env, torch_threads=torch_threads)
     for sub in ("checkpoints", "eval", "monitor", "tb"):
         (run_dir / sub).mkdir(exist_ok=True)
@@ -363,10 +357,10 @@ def train(
             hp, run_dir, seed, vec_env, verbose, resume_from, vecnorm_path, start_steps
         )
         keeper = run_keeper(run_dir, record, hp["checkpoint_freq"], stop)
-        callbacks = [keeper, *_monitoring_callbacks(hp, run_dir, eval_env, start_steps, verbose)]
-        use_rich = progress_bar and _has_rich()
+        callbacks = [keeper, *monitoring_callbacks(hp, run_dir, eval_env, start_steps, verbose)]
+        use_rich = progress_bar and has_rich()
         if progress_bar and not use_rich:
-            callbacks.append(_progress_callback())
+            callbacks.append(progress_callback(hp["algo"]))
         remaining = hp["n_timesteps"] - int(model.num_timesteps)
         with stop.on_sigint():
             if remaining > 0:
@@ -376,7 +370,7 @@ def train(
                     total_timesteps=remaining,
                     callback=CallbackList(callbacks),
                     reset_num_timesteps=resume is None,
-                    tb_log_name="PPO",
+                    tb_log_name=hp["algo"],
                     progress_bar=use_rich,
                 )
             if not keeper.aborted:
@@ -390,7 +384,7 @@ def train(
         if not interrupted:
             raise
         raise TrainingInterrupted(run_dir, saved) from None
-    if keeper.aborted:  # the first Ctrl-C stopped PPO at an environment step
+    if keeper.aborted:  # the first Ctrl-C stopped training at an environment step
         saved = _end_unfinished(record, keeper, start_steps, "interrupted")
         _close_quietly(train_env, eval_env)
         raise TrainingInterrupted(run_dir, saved)
@@ -411,10 +405,11 @@ def _model_and_envs(
     vecnorm_path: Path | None,
     start_steps: int,
 ) -> tuple[VecEnv, VecEnv, Any]:
-    """The training and evaluation vector envs and the PPO model: new, or loaded from ``resume_from``."""
-    from stable_baselines3 import PPO
+    """The training and evaluation vector envs and the model: new, or loaded from ``resume_from`` (with an
+    off-policy model's replay buffer when it was saved)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
+    cls = algo_class(hp["algo"])
     n = hp["n_envs"]
     resuming = resume_from is not None
     train_env = _vec_env(
@@ -435,7 +430,7 @@ def _model_and_envs(
         if vecnorm_path is not None:
             train_env = VecNormalize.load(str(vecnorm_path), train_env)
             train_env.training = True
-        model = PPO.load(
+        model = cls.load(
             str(resume_from),
             env=train_env,
             device="cpu",
@@ -445,17 +440,20 @@ def _model_and_envs(
             verbose=verbose,
         )
         model.set_random_seed(seed + start_steps)
+        buffer = replay_buffer_path(resume_from)
+        if hasattr(model, "load_replay_buffer") and buffer.is_file():
+            model.load_replay_buffer(str(buffer))
     else:
         if hp["normalize"] is not None:
             train_env = VecNormalize(train_env, gamma=hp.get("gamma", 0.99), **hp["normalize"])
-        model = PPO(
+        model = cls(
             hp["policy"],
             train_env,
             seed=seed,
             device="cpu",
             verbose=verbose,
             tensorboard_log=str(run_dir / "tb"),
-            **ppo_kwargs(hp),
+            **algo_kwargs(hp),
         )
     if hp["normalize"] is not None:
         norm = hp["normalize"]
@@ -469,44 +467,23 @@ def _model_and_envs(
     return train_env, eval_env, model
 
 
-def _monitoring_callbacks(
-    hp: dict[str, Any], run_dir: Path, eval_env: VecEnv, start_steps: int, verbose: int
-) -> list[Any]:
-    """The EvalCallback on the eval cycle (continuing a resumed run's ``evaluations.npz``), if enabled."""
-    from stable_baselines3.common.callbacks import EvalCallback
-
-    if hp["eval_freq"] <= 0:
-        return []
-    eval_cb = EvalCallback(
-        eval_env,
-        n_eval_episodes=hp["n_eval_episodes"],
-        eval_freq=max(hp["eval_freq"] // hp["n_envs"], 1),
-        log_path=str(run_dir / "eval"),
-        best_model_save_path=str(run_dir / "eval"),
-        deterministic=True,
-        verbose=verbose,
-    )
-    previous = run_dir / "eval" / "evaluations.npz"
-    if start_steps > 0 and previous.is_file():
-        # keep the earlier sessions' evaluations in evaluations.npz (EvalCallback starts empty)
-        with np.load(previous) as old:
-            kept = old["timesteps"] <= start_steps
-            eval_cb.evaluations_timesteps = [int(s) for s in old["timesteps"][kept]]
-            eval_cb.evaluations_results = [list(r) for r in old["results"][kept]]
-            eval_cb.evaluations_length = [list(r) for r in old["ep_lengths"][kept]]
-        if eval_cb.evaluations_results:
-            eval_cb.best_mean_reward = float(max(np.mean(r) for r in eval_cb.evaluations_results))
-    return [eval_cb]
-
-
 # ----------------------------------------------------------------------------------------------------------
 # command line
 # ----------------------------------------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Register the training options (``python -m ecvt_gym_agents.train`` and ``ecvt-gym train``)."""
-    parser.add_argument("--config", default=str(DEFAULT_CONFIG), help="zoo-style hyperparameter YAML file")
+    parser.add_argument(
+        "--algo",
+        type=str.upper,
+        choices=ALGOS,
+        default=None,
+        help="PPO or SAC (default: the config's; without --config: the shipped file of this algorithm)",
+    )
+    parser.add_argument(
+        "--config", default=None, help=f"zoo-style hyperparameter YAML file (default: {DEFAULT_CONFIG.name})"
+    )
     parser.add_argument("--env-id", default=ENV_ID, help="environment id (and YAML key)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (PPO, envs)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (algorithm, envs)")
     parser.add_argument("--n-timesteps", type=int, default=None, help="total timesteps (overrides the file)")
     parser.add_argument("--n-envs", type=int, default=None, help="parallel envs (overrides the file)")
     parser.add_argument("--log-dir", default="runs", help="parent folder of run directories")
@@ -536,6 +513,7 @@ def run_from_args(args: argparse.Namespace, command: str | None = None) -> int:
     try:
         run_dir = train(
             config=args.config,
+            algo=args.algo,
             seed=args.seed,
             n_timesteps=args.n_timesteps,
             n_envs=args.n_envs,
