@@ -47,9 +47,9 @@ from ecvt_gym._validation import check_int_range
 
 from ._cli import check_writable_dir, command_main
 from .baselines import BASELINE_NAMES, RatioPolicy, make_baseline, ratio_bounds
-from .config import ENV_ID, schedule_objects
+from .config import ENV_ID, algo_class, schedule_objects
 from .plots import plot_operating_points, plot_ratio
-from .run_record import model_paths
+from .run_record import model_paths, saved_algo
 
 __all__ = [
     "COLUMNS",
@@ -93,12 +93,15 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
 # the trained agent behind the baselines' interface
 # ----------------------------------------------------------------------------------------------------------
 class TrainedPolicy(RatioPolicy):
-    """A saved SB3 PPO model (+ its VecNormalize statistics) with the baselines' ``predict`` interface.
+    """A saved SB3 model, PPO or SAC (+ its VecNormalize statistics), with the baselines' ``predict``.
 
-    Observations are normalised with the saved running statistics (frozen, as at evaluation time in SB3);
-    actions are the policy mean (``deterministic=True``, the default of ``predict``).  The training schedules
-    saved in the model are not loaded (:func:`.config.schedule_objects`): a model loads whatever name its
-    training imported this package under.
+    The algorithm is read from the saved file (:func:`.run_record.saved_algo`); ``name`` is ``"ppo"`` or
+    ``"sac"``.  Observations are normalised with the saved running statistics (frozen, as at evaluation time
+    in SB3); actions are the policy mean (``deterministic=True``, the default of ``predict``).  The model's
+    actions are in the normalised convention it was trained in (``Box(-1, 1)``); bound to an env with
+    ``action_type="ratio"`` the policy hands that env the same commanded ratio in its own convention.  The
+    training schedules saved in the model are not loaded (:func:`.config.schedule_objects`): a model loads
+    whatever name its training imported this package under.
 
     :param model: base path of the model: ``BASE.zip`` and, if present, ``BASE_vecnormalize.pkl``.
     :param env: optional environment to bind (only checked: the policy acts on observations alone).
@@ -108,18 +111,21 @@ class TrainedPolicy(RatioPolicy):
 
     def __init__(self, model: str | Path = DEFAULT_MODEL, env: Any | None = None) -> None:
         try:
-            from stable_baselines3 import PPO
+            import stable_baselines3  # noqa: F401
         except ImportError as exc:  # pragma: no cover - depends on the install
             raise ImportError(
-                f"the PPO policy needs stable-baselines3: pip install 'ecvt-gym[train]' ({exc})"
+                f"a trained policy needs stable-baselines3: pip install 'ecvt-gym[train]' ({exc})"
             ) from None
         zip_path, vecnorm_path, json_path = model_paths(model)
         if not zip_path.is_file():
-            raise ValueError(f"model must name a saved PPO model; {str(zip_path)!r} does not exist")
+            raise ValueError(f"model must name a saved PPO or SAC model; {str(zip_path)!r} does not exist")
         self.model_path = zip_path
-        self.model = PPO.load(
+        self.algo = saved_algo(zip_path)
+        self.name = self.algo.lower()
+        self.model = algo_class(self.algo).load(
             str(zip_path), device="cpu", print_system_info=False, custom_objects=schedule_objects(None)
         )
+        self._to_ratio = False
         self.obs_normalizer = None
         if vecnorm_path.is_file():
             with vecnorm_path.open("rb") as fh:
@@ -137,6 +143,10 @@ class TrainedPolicy(RatioPolicy):
                 f"{self.model.observation_space.shape}"
             )
         self._env = core
+        # a model trained on normalised actions driving an env that takes physical ratios
+        space = self.model.action_space
+        unit_box = bool(np.all(space.low == -1.0) and np.all(space.high == 1.0))
+        self._to_ratio = unit_box and getattr(core, "action_type", "normalized") == "ratio"
         return self
 
     def _act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
@@ -144,14 +154,19 @@ class TrainedPolicy(RatioPolicy):
         if self.obs_normalizer is not None and getattr(self.obs_normalizer, "norm_obs", True):
             obs = self.obs_normalizer.normalize_obs(obs).astype(np.float32)
         action, _ = self.model.predict(obs, deterministic=deterministic)
-        return np.asarray(action, dtype=np.float32)
+        action = np.asarray(action, dtype=np.float32)
+        if self._to_ratio:
+            a = float(np.clip(action.reshape(-1)[0], -1.0, 1.0))
+            env = self.env
+            return self._action_for_ratio(env.ratio_min + 0.5 * (a + 1.0) * (env.ratio_max - env.ratio_min))
+        return action
 
     def __repr__(self) -> str:
         return f"TrainedPolicy({str(self.model_path)!r})"
 
 
 def load_trained_policy(model: str | Path = DEFAULT_MODEL) -> TrainedPolicy:
-    """Load the shipped (or any exported) PPO model as a policy."""
+    """Load the shipped (or any exported) PPO or SAC model as a policy."""
     return TrainedPolicy(model)
 
 

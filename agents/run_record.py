@@ -51,6 +51,7 @@ __all__ = [
     "export_model",
     "model_paths",
     "resume_point",
+    "saved_algo",
     "run_keeper",
     "save_policy",
     "saved_timesteps",
@@ -123,6 +124,18 @@ def saved_timesteps(zip_path: Path) -> int:
     """The timestep counter stored in a saved SB3 model (its ``num_timesteps``)."""
     with zipfile.ZipFile(zip_path) as archive:
         return int(json.loads(archive.read("data"))["num_timesteps"])
+
+
+def saved_algo(zip_path: Path) -> str:
+    """The algorithm of a saved SB3 model (``"PPO"`` or ``"SAC"``), from the policy class it stores."""
+    with zipfile.ZipFile(zip_path) as archive:
+        policy_class = json.loads(archive.read("data")).get("policy_class", {})
+    module = policy_class.get("__module__", "") if isinstance(policy_class, dict) else ""
+    if module.startswith("stable_baselines3.sac."):
+        return "SAC"
+    if module in ("stable_baselines3.common.policies", "stable_baselines3.ppo.policies"):
+        return "PPO"
+    raise ValueError(f"{str(zip_path)!r}: not a saved PPO or SAC model (policy class module {module!r})")
 
 
 def resume_point(run_dir: Path, needs_vecnormalize: bool, algo: str = "PPO") -> tuple[Path, Path | None, int]:
