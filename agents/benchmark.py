@@ -397,6 +397,9 @@ def summary_markdown(text: str) -> str:
         dp = rows["DP"] if "DP" in rows else rows["DP (reference table)"]
         cells = [dp["vs rule (95 % CI)"]]
         for name in ("one-step oracle", "jerk-aware rule"):
+            if name not in rows:  # left out of this table (evaluate_cycle's skip)
+                cells.append("-")
+                continue
             score = rows[name]["normalised score (95 % CI)"].split(" ", 1)[0]
             cells.append(f"{rows[name]['vs rule (95 % CI)']} ({score})")
         cells += [rows[name]["normalised score (95 % CI)"] for name in learned]

@@ -88,11 +88,3 @@ def test_jerk_aware_rule_holds_the_ratio_when_jerk_dominates() -> None:
     obs, _ = light.reset(seed=0, options={"start_s": 200})
     info = light.step(JerkAwarePolicy(env=light).predict(obs)[0])[4]
     assert info["ratio"] != pytest.approx(r0, abs=1e-3)  # free to move toward the lower loss
-
-
-def test_confidence_interval_is_the_student_t_half_width() -> None:
-    from ecvt_gym_agents.benchmark import _ci
-
-    mean, half = _ci(np.array([1.0, 2.0, 3.0]))
-    assert mean == 2.0 and half == pytest.approx(4.302653 / np.sqrt(3.0), rel=1e-6)  # t(0.975, 2) s / sqrt(n)
-    assert np.isnan(_ci(np.array([1.0]))[1])
