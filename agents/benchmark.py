@@ -1,6 +1,7 @@
 """The benchmark table: every reference policy on the held-out US cycles, scored against the DP optimum.
 
-``python -m ecvt_gym_agents.benchmark [--cycles udds hwfet us06] [--draws 5] [--out docs/benchmark.md]``
+``python -m ecvt_gym_agents.benchmark [--cycles udds hwfet us06] [--draws 5] [--out docs/benchmark.md]
+[--store docs/benchmark.json] [--models PPO=runs/models/ppo_seed*.zip SAC=...] [--no-dp --reference FILE]``
 
 For each cycle the DP schedule (:mod:`.dp`) is computed once on the nominal gear; then each evaluation draw
 ``d`` resets every policy's environment with ``seed=d`` and gear-parameter randomisation
@@ -10,6 +11,18 @@ cycle and policy:
 the mean return, the paired difference to the efficiency rule with its 95 % confidence interval over the
 draws (Student t), the normalised score ``(policy - rule) / (DP - rule)`` per draw (its mean and CI), and the
 per-term breakdown (sums of the reward's signed contributions: energy, NVH, chaos, jerk, unmet).
+
+**Learned policies** (``--models LABEL=GLOB``, one saved model per training seed; ``TrainedPolicy`` loads PPO
+or SAC): row ``"<LABEL> (<n> seeds)"``, every seed over the same paired draws, the differences and scores per
+(seed, draw) with a conservative two-way interval over seeds and draws (:mod:`.benchmark_store`).
+
+**Resumable** (:class:`.benchmark_store.ResultStore`, ``--store``; default: ``--out`` with ``.json``): every
+episode's return and per-term sums, and the DP schedule of each cycle, are stored under the physics
+fingerprint of the package that computed them; a rerun runs only what is missing, so adding a learned
+policy costs its own episodes, and a stored DP schedule is only replayed.  ``--no-dp`` does not compute a DP
+missing from the store: the DP row is then the ``--reference`` table's (an earlier ``docs/benchmark.md``,
+read before ``--out`` overwrites it) and every score divides by that table's DP-to-rule gap, its interval
+propagated (:func:`.benchmark_store.ratio_ci`), as the table's note says.
 
 :class:`JerkAwarePolicy` is the drivetrain-only one-step rule with the ratio's dynamics: it minimises the
 next interval's loss, unmet and jerk costs over commands, knowing the lag and the rate limit.

@@ -430,18 +430,32 @@ def model_paths(base: str | Path) -> tuple[Path, Path, Path]:
     )
 
 
-def export_model(run_dir: str | Path, base: str | Path) -> Path:
-    """Copy a run's final model to ``BASE.zip``, ``BASE_vecnormalize.pkl`` and ``BASE.json`` (the record with
-    the hyperparameters); returns the ``.zip`` path."""
+def export_model(
+    run_dir: str | Path, base: str | Path, timesteps: int | None = None, note: str | None = None
+) -> Path:
+    """Copy a run's final model (or, with ``timesteps``, its checkpoint of that many timesteps) to
+    ``BASE.zip``, ``BASE_vecnormalize.pkl`` and ``BASE.json`` (the record with the hyperparameters and
+    ``"exported": {"source", "timesteps"}``, the file and timestep count the copy holds, and ``note``, e.g.
+    why this run was exported, if given); returns the ``.zip`` path."""
     run_dir = Path(run_dir)
     zip_path, vecnorm_path, json_path = model_paths(base)
-    if not (run_dir / "model.zip").is_file():
-        raise ValueError(f"run_dir has no model.zip: {str(run_dir)!r}")
-    zip_path.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(run_dir / "model.zip", zip_path)
-    if (run_dir / "vecnormalize.pkl").is_file():
-        shutil.copyfile(run_dir / "vecnormalize.pkl", vecnorm_path)
     record = json.loads((run_dir / "run.json").read_text(encoding="utf-8"))
+    if timesteps is None:
+        source, source_vecnorm = run_dir / "model.zip", run_dir / "vecnormalize.pkl"
+    else:
+        source, source_vecnorm = checkpoint_paths(run_dir, timesteps, record.get("algo", "PPO"))
+    if not source.is_file():
+        raise ValueError(f"run_dir has no {source.relative_to(run_dir)}: {str(run_dir)!r}")
+    zip_path.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(source, zip_path)
+    if source_vecnorm.is_file():
+        shutil.copyfile(source_vecnorm, vecnorm_path)
     record["hyperparams"] = yaml.safe_load((run_dir / "config.yml").read_text(encoding="utf-8"))
+    record["exported"] = {
+        "source": source.relative_to(run_dir).as_posix(),
+        "timesteps": saved_timesteps(source),
+    }
+    if note is not None:
+        record["exported"]["note"] = note
     write_json_atomic(json_path, record)
     return zip_path
