@@ -138,3 +138,22 @@ def test_trained_policy_loads_sac_and_drives_either_action_convention(sac_run) -
     a_p = policy.bind(physical).predict(obs_p)[0]
     assert -1.0 <= a_n[0] <= 1.0
     assert a_p[0] == pytest.approx(normalised.unwrapped.action_to_ratio(a_n), rel=1e-6)
+
+
+def test_export_of_a_checkpoint_says_which(sac_run, tmp_path) -> None:
+    import json
+
+    from ecvt_gym_agents.run_record import export_model, saved_timesteps
+
+    base = tmp_path / "sac_at_64"
+    zip_path = export_model(sac_run["run_dir"], base, timesteps=64, note="the first checkpoint")
+    record = json.loads(base.with_name("sac_at_64.json").read_text())
+    assert record["exported"] == {
+        "source": "checkpoints/sac_64_steps.zip",
+        "timesteps": 64,
+        "note": "the first checkpoint",
+    }
+    assert saved_timesteps(zip_path) == 64 and base.with_name("sac_at_64_vecnormalize.pkl").is_file()
+    assert E.TrainedPolicy(base).algo == "SAC"
+    with pytest.raises(ValueError, match="sac_96_steps"):
+        export_model(sac_run["run_dir"], base, timesteps=96)
