@@ -168,3 +168,14 @@ def test_dp_from_a_reference_table_when_not_rerun(short_benchmark) -> None:
     assert B.parse_tables(out)["us06"]["PPO (2 seeds)"]["normalised score (95 % CI)"] in summary
     with pytest.raises(ValueError, match="reference"):
         B.evaluate_cycle("us06", store=ResultStore(None), compute_dp=False, **SMALL)
+
+
+def test_models_argument_globs_saved_models(tmp_path) -> None:
+    for name in ("ppo_seed1.zip", "ppo_seed0.zip", "ppo_seed0.json", "ppo_seed0_vecnormalize.pkl"):
+        (tmp_path / name).write_bytes(b"")
+    models = B._models_arg([f"PPO={tmp_path}/ppo_seed*"])
+    assert models == {"PPO": [str(tmp_path / "ppo_seed0.zip"), str(tmp_path / "ppo_seed1.zip")]}
+    with pytest.raises(SystemExit, match="LABEL=GLOB"):
+        B._models_arg([str(tmp_path / "ppo_seed0.zip")])
+    with pytest.raises(SystemExit, match="no saved model"):
+        B._models_arg([f"SAC={tmp_path}/sac_*"])
