@@ -478,9 +478,15 @@ def _training_note(json_path: Path) -> str:
     commands = "; then ".join(f"`{s['command']}`" for s in sessions)
     steps = record.get("total_timesteps", "?")
     wall = record.get("total_wall_time_s", "?")
-    return (
+    note = (
         f" Trained for {steps} timesteps in {wall} s of wall time ({len(sessions)} session(s): {commands})."
     )
+    exported = record.get("exported")
+    if exported and exported.get("timesteps") != steps:
+        note += f" The model is the run's `{exported['source']}` ({exported['timesteps']} timesteps)."
+    if exported and exported.get("note"):
+        note += f" {exported['note']}"
+    return note
 
 
 def _code_version() -> str:
