@@ -151,7 +151,7 @@ def reference_dp(text: str) -> dict[str, dict[str, Any]]:
     out = {}
     headings = {line[4:].split(" ", 1)[0]: line for line in text.splitlines() if line.startswith("### ")}
     for cycle, rows in parse_tables(text).items():
-        cells = rows.get("DP")
+        cells = rows.get("DP", rows.get("DP (reference table)"))  # a table made with --no-dp passes it on
         if cells is None:
             continue
 

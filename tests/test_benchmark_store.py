@@ -166,6 +166,7 @@ def test_dp_from_a_reference_table_when_not_rerun(short_benchmark) -> None:
     summary = B.summary_markdown(out)
     assert "PPO (2 seeds): score (95 % CI)" in summary.splitlines()[0]
     assert B.parse_tables(out)["us06"]["PPO (2 seeds)"]["normalised score (95 % CI)"] in summary
+    assert B.reference_dp(out)["us06"] == reference  # a --no-dp table is itself a reference for the next run
     with pytest.raises(ValueError, match="reference"):
         B.evaluate_cycle("us06", store=ResultStore(None), compute_dp=False, **SMALL)
 
