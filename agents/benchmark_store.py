@@ -4,9 +4,10 @@ The store (``docs/benchmark.json`` beside ``docs/benchmark.md``) keeps one entry
 of: cycle, policy, the policy's settings (oracle candidates, DP grid, a learned model's file hash) and draw,
 with the episode's return and per-term sums, and per cycle the DP schedule itself (its ratios and the seconds
 it took).  Every entry carries the physics fingerprint of the ``ecvt_gym`` package that computed it
-(:func:`physics_fingerprint`: a hash of every file of the package); an entry of another fingerprint is
-ignored, so a physics change recomputes everything and a policy added later costs only its own episodes.  The
-file is rewritten atomically after each new entry (a killed run keeps what it finished).
+(:func:`physics_fingerprint`: a hash of what the physics computes on a probe, not of the source, so a
+refactoring that keeps the results bit for bit keeps the store); an entry of another fingerprint is ignored,
+so a physics change recomputes everything and a policy added later costs only its own episodes.  The file is
+rewritten atomically after each new entry (a killed run keeps what it finished).
 
 Statistics (all 95 %, Student t):
 
@@ -45,17 +46,45 @@ __all__ = [
 STORE_FORMAT = 1
 
 
-def physics_fingerprint() -> str:
-    """``<version>+<sha256 prefix>`` of every file of the installed ``ecvt_gym`` package (caches skipped)."""
-    import ecvt_gym
+#: the fingerprint's probe: steps from the start of each held-out cycle, ratio commands cycled through
+PROBE_STEPS = 80
+PROBE_RATIOS = (1.0, 1.8, 2.4, 0.7, 1.3)
 
-    root = Path(ecvt_gym.__file__).resolve().parent
+
+def physics_fingerprint() -> str:
+    """``<version>+<sha256 prefix>`` of what the environment computes on a probe: the first
+    :data:`PROBE_STEPS` steps of each held-out US cycle from ``reset(seed=1)`` with the evaluation draws'
+    gear randomisation, ratio commands cycled through :data:`PROBE_RATIOS`; every observation, reward and
+    numeric ``info`` value hashed to the bit (the gear integrates in most of these steps: the teeth-driven
+    mesh, the settling window, the indicators, the drivetrain and every cost term).
+
+    A change of the physics changes it; a refactoring that keeps every result bit for bit does not (the
+    source is not hashed).  A change that acts only where the probe does not reach (another cycle's speed
+    range, say) is not seen: bump the package version or delete the store then.  About 0.3 s once compiled.
+    """
+    import ecvt_gym
+    from ecvt_gym.envs import ECVTGearEnv
+
+    from .benchmark import EVAL_RANDOMIZATION
+
     digest = hashlib.sha256()
-    for path in sorted(root.rglob("*")):
-        if not path.is_file() or "__pycache__" in path.parts or path.suffix in (".pyc", ".nbi", ".nbc"):
-            continue
-        digest.update(path.relative_to(root).as_posix().encode())
-        digest.update(path.read_bytes())
+    for cycle in ("udds", "hwfet", "us06"):
+        env = ECVTGearEnv(cycle=cycle, action_type="ratio", gear_randomization=EVAL_RANDOMIZATION)
+        obs, _ = env.reset(seed=1)
+        digest.update(np.asarray(obs, dtype=np.float64).tobytes())
+        for k in range(PROBE_STEPS):
+            obs, reward, terminated, truncated, info = env.step(
+                np.array([PROBE_RATIOS[k % len(PROBE_RATIOS)]], dtype=np.float32)
+            )
+            digest.update(np.asarray(obs, dtype=np.float64).tobytes())
+            digest.update(float(reward).hex().encode())
+            for name in sorted(info):
+                value = info[name]
+                if isinstance(value, (bool, int, float, np.floating, np.integer)):
+                    digest.update(f"{name}={float(value).hex()}".encode())
+            if terminated or truncated:
+                break
+        env.close()
     return f"{ecvt_gym.__version__}+{digest.hexdigest()[:16]}"
 
 

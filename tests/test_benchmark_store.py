@@ -75,7 +75,17 @@ def test_store_round_trips_and_ignores_other_physics(tmp_path) -> None:
     assert ResultStore(path, physics="p1").get(key) == {"return": -1.5}
     assert ResultStore(path, physics="p2").get(key) is None  # computed on other physics: not used
     assert not list(tmp_path.glob(".*tmp"))  # written through a renamed temporary file
-    assert physics_fingerprint().startswith("0.") and physics_fingerprint() == physics_fingerprint()
+
+
+def test_physics_fingerprint_follows_the_computation_not_the_source(monkeypatch) -> None:
+    """The fingerprint is a hash of what the probe computes: the same twice, and another computation (here the
+    probe's ratio commands changed, as a physics change would change its numbers) gives another one."""
+    import ecvt_gym_agents.benchmark_store as store_module
+
+    first = physics_fingerprint()
+    assert first.startswith("0.") and first == physics_fingerprint()
+    monkeypatch.setattr(store_module, "PROBE_RATIOS", (1.0, 1.8, 2.4, 0.7, 1.31))
+    assert physics_fingerprint() != first
 
 
 @pytest.fixture(scope="module")

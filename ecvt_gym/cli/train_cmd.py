@@ -1,4 +1,4 @@
-"""``ecvt-gym train``: PPO training on ECVTGear-v0 (the options and the work of ``ecvt_gym_agents.train``).
+"""``ecvt-gym train``: PPO or SAC training on ECVTGear-v0 (the work of ``ecvt_gym_agents.train``).
 
 Needs the ``[train]`` extra; without it the command says so in one line.  Run directories go under
 ``--log-dir`` (default ``out/train``).  A run directory is its own resume point (checkpoints and run record,
@@ -16,7 +16,7 @@ from ecvt_gym.cli._common import agents_module, set_option_default, train_extra_
 from ecvt_gym.cli._output import default_out
 
 DESCRIPTION = (
-    "Train PPO on ECVTGear-v0 from a zoo-style YAML file; resumable, with checkpoints, "
+    "Train PPO or SAC on ECVTGear-v0 from a zoo-style YAML file (its algo key); resumable, with checkpoints, "
     "evaluation on a held-out cycle and TensorBoard logs."
 )
 
