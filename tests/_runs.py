@@ -31,3 +31,30 @@ PAIR_FIELDS = (
 def pair_kwargs(*values: float, **more: float) -> dict[str, float]:
     """``HelicalGearPair`` keywords from one row in the order of :data:`PAIR_FIELDS` (more by keyword)."""
     return dict(zip(PAIR_FIELDS, values, strict=True), **more)
+
+
+#: the split of every tiny training run of the tests: two European cycles, a heavier variant, NEDC monitor
+TINY_SPLIT = {
+    "env_variants": [{}, {"vehicle": {"mass_kg": 2500.0}}],
+    "train_cycles": ["wltc3b", "nedc"],
+    "eval_cycle": "nedc",
+}
+
+
+def write_zoo_config(path: Any, block: dict[str, Any]) -> Any:
+    """``block`` (with :data:`TINY_SPLIT`) as a zoo-layout YAML file for ECVTGear-v0 at ``path``."""
+    import yaml
+
+    path.write_text(yaml.safe_dump({"ECVTGear-v0": {**TINY_SPLIT, **block}}), encoding="utf-8")
+    return path
+
+
+def train_tiny(root: Any, config: Any, seed: int, export_name: str) -> dict[str, Any]:
+    """One tiny training run of ``config`` under ``root``: its paths (root, config, run_dir, model)."""
+    from ecvt_gym_agents import train
+
+    model = root / "models" / export_name
+    run_dir = train.train(
+        config, seed=seed, log_dir=root / "runs", export=model, progress_bar=False, command="test"
+    )
+    return {"root": root, "config": config, "run_dir": run_dir, "model": model}

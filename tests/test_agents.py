@@ -12,7 +12,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-import yaml
+from _runs import train_tiny, write_zoo_config  # tests/ is on sys.path
 
 import ecvt_gym  # noqa: F401  (registers ECVTGear-v0)
 from ecvt_gym_agents import baselines as B
@@ -37,31 +37,18 @@ def _tiny_config(path: Path, **overrides: object) -> Path:
         "normalize": "{'norm_obs': True, 'norm_reward': True}",
         "policy_kwargs": "dict(net_arch=[16, 16], activation_fn=nn.Tanh)",
         "env_kwargs": {"segment_s": 60},
-        "env_variants": [{}, {"vehicle": {"mass_kg": 2500.0}}],
-        "train_cycles": ["wltc3b", "nedc"],
-        "eval_cycle": "nedc",
         "eval_env_kwargs": {"segment_s": 30},
         "eval_freq": 128,
         "checkpoint_freq": 128,
     }
     block.update(overrides)
-    path.write_text(yaml.safe_dump({"ECVTGear-v0": block}), encoding="utf-8")
-    return path
+    return write_zoo_config(path, block)
 
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("agents")
-    cfg = _tiny_config(root / "tiny.yml")
-    run_dir = T.train(
-        cfg,
-        seed=3,
-        log_dir=root / "runs",
-        export=root / "models" / "ppo_tiny",
-        progress_bar=False,
-        command="test",
-    )
-    return {"root": root, "config": cfg, "run_dir": run_dir, "model": root / "models" / "ppo_tiny"}
+    return train_tiny(root, _tiny_config(root / "tiny.yml"), seed=3, export_name="ppo_tiny")
 
 
 def _env(cycle: str = "hwfet", **kwargs: object) -> gym.Env:

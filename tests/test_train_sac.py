@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from _runs import train_tiny, write_zoo_config  # tests/ is on sys.path
 
 import ecvt_gym  # noqa: F401  (registers ECVTGear-v0)
 from ecvt_gym.envs import ECVTGearEnv
@@ -29,31 +30,18 @@ def _sac_config(path: Path, **overrides: object) -> Path:
         "normalize": "{'norm_obs': True, 'norm_reward': False}",
         "policy_kwargs": "dict(net_arch=[8, 8])",
         "env_kwargs": {"segment_s": 40},
-        "env_variants": [{}, {"vehicle": {"mass_kg": 2500.0}}],
-        "train_cycles": ["wltc3b", "nedc"],
-        "eval_cycle": "nedc",
         "eval_env_kwargs": {"segment_s": 20},
         "eval_freq": 64,
         "checkpoint_freq": 64,
     }
     block.update(overrides)
-    path.write_text(yaml.safe_dump({"ECVTGear-v0": block}), encoding="utf-8")
-    return path
+    return write_zoo_config(path, block)
 
 
 @pytest.fixture(scope="module")
 def sac_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("sac")
-    cfg = _sac_config(root / "sac.yml")
-    run_dir = T.train(
-        cfg,
-        seed=5,
-        log_dir=root / "runs",
-        export=root / "models" / "sac_tiny",
-        progress_bar=False,
-        command="t",
-    )
-    return {"root": root, "config": cfg, "run_dir": run_dir, "model": root / "models" / "sac_tiny"}
+    return train_tiny(root, _sac_config(root / "sac.yml"), seed=5, export_name="sac_tiny")
 
 
 def test_shipped_sac_file_parses_to_sac_arguments() -> None:
