@@ -32,6 +32,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import shlex
+import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -46,6 +49,7 @@ from ecvt_gym.envs import ECVTGearEnv
 from .baselines import EfficiencyOptimalPolicy, FixedRatioPolicy, LookaheadPolicy, RandomPolicy, RatioPolicy
 from .benchmark_store import ResultStore, file_hash, mean_ci, ratio_ci, two_way_ci
 from .dp import DPResult, dp_schedule, replay_schedule
+from .evaluate import _code_version
 from .run_record import model_paths
 
 __all__ = ["JerkAwarePolicy", "EVAL_RANDOMIZATION", "TERM_GROUPS", "evaluate_cycle", "main", "rollout_infos"]
@@ -491,8 +495,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(text)
     print(summary_markdown(text))
     if args.out:
-        with open(args.out, "w", encoding="utf-8") as fh:
-            fh.write(text + "\n")
+        command = shlex.join(sys.argv[1:] if argv is None else list(argv))
+        provenance = (
+            f"Written by `python -m ecvt_gym_agents.benchmark {command}` with ecvt_gym {_code_version()}; "
+            f"physics fingerprint `{store.physics}` (agents/benchmark_store.py).\n\n"
+        )
+        out = Path(args.out)
+        staged = out.with_name(f".{out.name}.tmp")
+        staged.write_text(provenance + text + "\n", encoding="utf-8")
+        os.replace(staged, out)  # never half-written
     return 0
 
 
