@@ -36,7 +36,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy.interpolate import CubicSpline
 
 from ecvt_gym._validation import check_int_range
 from ecvt_gym.gear.geometry import HelicalGearPair
@@ -352,6 +351,8 @@ def fit_slice_stiffness(
     s_lo = math.sqrt(r_lo * r_lo - rb * rb)
     s_hi = math.sqrt(r_hi * r_hi - rb * rb)
     knots = np.linspace(s_lo, s_hi, n_segments + 1)
+    from scipy.interpolate import CubicSpline  # on use: scipy.interpolate is 0.5 s of the package's import
+
     spline = CubicSpline(knots, slice_stiffness_n_per_m2(gear, member, np.hypot(rb, knots)))
     coeffs_sp = np.ascontiguousarray(spline.c[::-1].T)  # (n_seg, 4), ascending powers of (s - s_i)
     s_chk = np.linspace(s_lo, s_hi, 401)
