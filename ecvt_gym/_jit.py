@@ -4,9 +4,11 @@
 division by zero gives inf or nan, which the kernels report by their status codes or the Python front ends
 refuse (every input is validated before a kernel runs), instead of an exception branch per division.
 
-``HELPER``: a kernel called only from other kernels: the same, without the CPython and C-callable wrappers
-that Numba otherwise builds for every compiled function (about half of a small helper's compile time on a
-first run; the helper cannot be called from Python).
+``HELPER``: a kernel called only from other kernels, its arguments the work arrays of the stretch loop: the
+same, without the CPython and C-callable wrappers that Numba otherwise builds for every compiled function
+(about half of a small helper's compile time on a first run).  A HELPER has no entry point from Python:
+called from Python it would crash the interpreter, so only such internals are HELPERs (a test checks that
+no Python code calls one); the force law and everything else a user may call keeps ``KERNEL``.
 """
 
 from __future__ import annotations

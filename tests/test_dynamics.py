@@ -509,3 +509,50 @@ def test_hermite_crossing_is_a_root_of_the_cubic_in_its_bracket() -> None:
         real = roots[np.abs(roots.imag) <= 1e-9].real
         if real.size and g0 != 0.0:
             assert np.min(np.abs(real - theta)) <= 1e-6
+
+
+def test_kernel_helpers_without_a_python_entry_are_called_only_from_kernels() -> None:
+    """A ``HELPER`` kernel (ecvt_gym/_jit.py: no CPython wrapper) would crash the interpreter if Python called
+    it: every one is found, and no Python source outside the kernel files calls it."""
+    import importlib
+    import re
+    from pathlib import Path
+
+    from numba.core.registry import CPUDispatcher
+
+    kernel_modules = [
+        "ecvt_gym.dynamics.kernels.force_law",
+        "ecvt_gym.dynamics.kernels.stages",
+        "ecvt_gym.dynamics.kernels.step",
+        "ecvt_gym.dynamics.kernels.stretch",
+        "ecvt_gym.dynamics.kernels.variational",
+        "ecvt_gym.dynamics.kernels.batch",
+        "ecvt_gym.dynamics.kernels.reduce",
+        "ecvt_gym.envs._window_kernel",
+        "ecvt_gym.drivetrain._kernels",
+    ]
+    helpers: set[str] = set()
+    kernel_files = set()
+    for name in kernel_modules:
+        module = importlib.import_module(name)
+        kernel_files.add(Path(module.__file__).resolve())
+        for attr, obj in vars(module).items():
+            if isinstance(obj, CPUDispatcher) and obj.targetoptions.get("no_cpython_wrapper"):
+                helpers.add(attr)
+    assert {"split_event_step", "tabulate_period_stages", "_state_status"} <= helpers
+    assert not helpers & {
+        "mesh_force",
+        "contact_force",
+        "integrate_stretch",
+        "hermite_crossing",
+        "ramp_value",
+    }
+    repo = Path(__file__).resolve().parents[1]
+    calls = re.compile(r"\b(" + "|".join(sorted(helpers)) + r")\s*\(")
+    for folder in ("ecvt_gym", "agents", "benchmarks", "examples", "tests"):
+        for path in (repo / folder).rglob("*.py"):
+            if path.resolve() in kernel_files or path.resolve() == Path(__file__).resolve():
+                continue
+            text = path.read_text(encoding="utf-8")
+            found = [m.group(1) for m in calls.finditer(text) if not text[: m.start()].endswith("def ")]
+            assert not found, f"{path}: calls the kernel-only helper(s) {sorted(set(found))} from Python"

@@ -54,14 +54,14 @@ import math
 
 from numba import njit
 
-from ..._jit import HELPER, KERNEL
+from ..._jit import KERNEL
 from ...gear._mesh_stiffness_kernel import phase_cell
 from .. import _layout as L
 
 TWO_PI = 2.0 * math.pi
 
 
-@njit(**HELPER)
+@njit(**KERNEL)
 def mesh_deflection(s, ste_m, cos_beta_b, sin_beta_b):
     """Mesh deflection delta along the tooth normal (m) of state ``s`` with the static transmission error
     ``ste_m`` (m) at its phase.
@@ -72,7 +72,7 @@ def mesh_deflection(s, ste_m, cos_beta_b, sin_beta_b):
     return (s[L.S_X] + s[L.S_Z_P] - s[L.S_Z_G]) * cos_beta_b + (s[L.S_Y_P] - s[L.S_Y_G]) * sin_beta_b - ste_m
 
 
-@njit(**HELPER)
+@njit(**KERNEL)
 def excitation_at(phase, p, excitation):
     """The excitation at mesh ``phase`` (cycles): ``(e, de/dphase, b, db/dphase)`` in m and m per cycle.
 
@@ -97,7 +97,7 @@ def excitation_at(phase, p, excitation):
     )
 
 
-@njit(**HELPER)
+@njit(**KERNEL)
 def mesh_deflection_at_phase(s, phase, p, excitation):
     """Mesh deflection delta (m) of state ``s`` at mesh ``phase`` (cycles) and the half backlash b (m) there,
     the STE and b from :func:`excitation_at`."""
@@ -105,7 +105,7 @@ def mesh_deflection_at_phase(s, phase, p, excitation):
     return mesh_deflection(s, e, p[L.P_COS_BETA_B], p[L.P_SIN_BETA_B]), b
 
 
-@njit(**HELPER)
+@njit(**KERNEL)
 def contact_zone(delta, half_backlash):
     """Contact zone of a mesh deflection: ``ZONE_DRIVE`` (delta > b), ``ZONE_BACK`` (delta < -b), else
     ``ZONE_APART``."""
@@ -116,7 +116,7 @@ def contact_zone(delta, half_backlash):
     return L.ZONE_APART
 
 
-@njit(**HELPER)
+@njit(**KERNEL)
 def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     """Normal mesh force ``F_n`` (N) and the contact deflection ``f(delta)`` (m) at the mesh deflection
     ``delta`` (m) and its rate ``delta_rate`` (m/s) with both flanks' stiffness (N/m) and the half backlash
@@ -155,7 +155,7 @@ def contact_force(delta, delta_rate, k_drive, k_coast, b, b_rate, p, zone_lock):
     return k_mesh * f_delta + p[L.P_C_MESH] * approach_rate * damping_share, f_delta
 
 
-@njit(**HELPER)
+@njit(**KERNEL)
 def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
     """d(delta)/dt (m/s) of state ``s`` with the STE rate ``ste_rate_m_s`` (m/s): the projection of
     :func:`mesh_deflection` on the velocities."""
@@ -166,7 +166,7 @@ def mesh_deflection_rate(s, ste_rate_m_s, cos_beta_b, sin_beta_b):
     )
 
 
-@njit(**HELPER)
+@njit(**KERNEL)
 def mesh_force(s, stage, o, p, zone_lock):
     """:func:`contact_force` ``(F_n, f(delta))`` of state ``s`` with the stage block at ``stage[o]``."""
     cb = p[L.P_COS_BETA_B]
