@@ -24,9 +24,9 @@ from .results import MESH_STAT_NAMES, IntegrationError, StretchResult, reduce_st
 __all__ = ["StretchJob", "run_jobs"]
 
 #: what the first compilation of the stretch kernel takes, as measured (benchmarks/bench_startup.py: the
-#: first integrated env step on an empty cache, 18-26 s of CPU in all on the 2-core machine at load below
-#: 1, about 15 s of it this kernel's compile, after this notice)
-STRETCH_COMPILE_TIME = "about 20 s"
+#: first integrated env step on an empty cache, 15-17 s of CPU in all on the 2-core machine at load below
+#: 1, more with a busy neighbour on the host; most of it this kernel's compile, after this notice)
+STRETCH_COMPILE_TIME = "about 15 s"
 #: the parallel drivers compile the prange loop and the stretch kernel (with the Lyapunov twin for a
 #: Lyapunov sweep): the figure measured before the stretch kernel's compile was cut, not re-measured
 PARALLEL_COMPILE_TIME = "about 45 s"
