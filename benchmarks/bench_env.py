@@ -29,21 +29,12 @@ from ._common import Measure, load_average, run_script
 SECTION = "env"
 
 
-def env_steps_per_second(n_steps: int, warmup: int = 20, seed: int = 0) -> dict[str, float]:
-    """Steps per second of the default env under seeded random actions, and the gear kernel's part of it.
-
-    Returns the rate, the episodes reset, the wall time inside the compiled gear-window kernel
-    (``integrate_stretch``, wrapped with a counter) and the RK4 steps it took, both per env step.
-    """
+@contextlib.contextmanager
+def gear_kernel_timer() -> Iterator[dict[str, float]]:
+    """Count the wall time (``"s"``) and the RK4 steps (``"rk4"``) inside the compiled stretch kernel
+    (``integrate_stretch``, as :meth:`ecvt_gym.dynamics.StretchJob.run` calls it) while the block runs."""
     from ecvt_gym.dynamics import jobs as kernels  # StretchJob.run calls jobs.integrate_stretch
 
-    env = gymnasium.make("ECVTGear-v0")
-    env.reset(seed=seed)
-    env.action_space.seed(seed)
-    for _ in range(warmup):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        if term or trunc:
-            env.reset()
     original = kernels.integrate_stretch
     kernel = {"s": 0.0, "rk4": 0}
 
@@ -55,9 +46,32 @@ def env_steps_per_second(n_steps: int, warmup: int = 20, seed: int = 0) -> dict[
         return status
 
     timed.signatures = original.signatures  # compiled already: announce_compile stays quiet
-    resets = 0
     kernels.integrate_stretch = timed
     try:
+        yield kernel
+    finally:
+        kernels.integrate_stretch = original
+
+
+def env_steps_per_second(
+    n_steps: int, warmup: int = 20, seed: int = 0, env: gymnasium.Env | None = None
+) -> dict[str, float]:
+    """Steps per second of an env (default: ``ECVTGear-v0`` at its defaults) under seeded random actions,
+    and the gear kernel's part of it.
+
+    Returns the rate, the episodes reset, the wall time inside the compiled gear-window kernel
+    (:func:`gear_kernel_timer`) and the RK4 steps it took, both per env step.
+    """
+    owned = env is None
+    env = gymnasium.make("ECVTGear-v0") if owned else env
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    for _ in range(warmup):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            env.reset()
+    resets = 0
+    with gear_kernel_timer() as kernel:
         t0 = time.perf_counter()
         for _ in range(n_steps):
             _, _, term, trunc, _ = env.step(env.action_space.sample())
@@ -65,9 +79,8 @@ def env_steps_per_second(n_steps: int, warmup: int = 20, seed: int = 0) -> dict[
                 env.reset()
                 resets += 1
         wall = time.perf_counter() - t0
-    finally:
-        kernels.integrate_stretch = original
-    env.close()
+    if owned:
+        env.close()
     return {
         "rate": n_steps / wall,
         "resets": resets,

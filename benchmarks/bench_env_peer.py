@@ -2,7 +2,10 @@
 
 Run ``python -m benchmarks.bench_env_peer [--steps 2000] [--rounds 3]``.  Random actions (seeded), resetting
 at episode end, measured in interleaved rounds (A, B, C, A, B, C, ...) so that a load change on the shared
-machine hits every contender alike; the best round of each is reported, and only ratios are claimed:
+machine hits every contender alike; the best round of each is reported, and only ratios are claimed.  For
+the ECVTGear-v0 rows the time inside the compiled gear integration is measured too (the same run's
+best round): it bounds the env's rate from above whatever the Python around it costs.
+
 
 * ``ECVTGear-v0`` at its defaults (settled gear window, ``settle_max_periods=100``);
 * ``ECVTGear-v0`` with the fixed short window of 0.1 (``n_transient=10, n_record=10, settle_max_periods=0``);
@@ -19,6 +22,8 @@ import time
 import gymnasium
 
 import ecvt_gym  # noqa: F401  (registers ECVTGear-v0)
+
+from .bench_env import gear_kernel_timer
 
 
 def _makers() -> dict[str, object]:
@@ -40,19 +45,23 @@ def _makers() -> dict[str, object]:
     return makers
 
 
-def steps_per_second(env: gymnasium.Env, n_steps: int, seed: int) -> float:
+def steps_per_second(env: gymnasium.Env, n_steps: int, seed: int) -> tuple[float, float]:
+    """Random-action steps per second after a warm-up, and the wall time per step (us) inside the compiled
+    gear integration (0 for an env without it)."""
     env.action_space.seed(seed)
     env.reset(seed=seed)
     for _ in range(20):  # warm-up (compilation, caches)
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         if term or trunc:
             env.reset()
-    t0 = time.perf_counter()
-    for _ in range(n_steps):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        if term or trunc:
-            env.reset()
-    return n_steps / (time.perf_counter() - t0)
+    with gear_kernel_timer() as kernel:
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            _, _, term, trunc, _ = env.step(env.action_space.sample())
+            if term or trunc:
+                env.reset()
+        wall = time.perf_counter() - t0
+    return n_steps / wall, kernel["s"] / n_steps * 1e6
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,15 +71,20 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     makers = _makers()
     envs = {name: make() for name, make in makers.items()}
-    best = {name: 0.0 for name in envs}
+    best = {name: (0.0, 0.0) for name in envs}
     for r in range(args.rounds):
         for name, env in envs.items():
             best[name] = max(best[name], steps_per_second(env, args.steps, seed=r))
-    ref = best["ECVTGear-v0 settled (default)"]
-    print("| env | random-action steps/s (best round) | ECVTGear-v0 default over it |")
-    print("|---|---|---|")
-    for name, rate in best.items():
-        print(f"| {name} | {rate:.0f} | {ref / rate:.2f} |")
+    ref = best["ECVTGear-v0 settled (default)"][0]
+    print(
+        "| env | random-action steps/s (best round) | ECVTGear-v0 default over it | "
+        "of which in the compiled gear integration (us/step) | steps/s with nothing else |"
+    )
+    print("|---|---|---|---|---|")
+    for name, (rate, kernel_us) in best.items():
+        bound = f"{1e6 / kernel_us:.0f}" if kernel_us > 0.0 else ""
+        kernel = f"{kernel_us:.0f}" if kernel_us > 0.0 else ""
+        print(f"| {name} | {rate:.0f} | {ref / rate:.2f} | {kernel} | {bound} |")
     return 0
 
 

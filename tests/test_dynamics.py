@@ -315,6 +315,34 @@ def test_stretches_chain_into_one(tvms_model: GearDynamics) -> None:
     assert b.final_time_s == pytest.approx(whole.final_time_s, rel=1e-12)
 
 
+def test_continued_job_integrates_what_a_new_job_from_its_end_would(tvms_model: GearDynamics) -> None:
+    # a ramp, then continued at a new constant point: the same as a fresh job from the ramp's final state,
+    # phase and time (the job's arrays reused, its parameters packed for the new torque)
+    x0 = tvms_model.static_state(30.0)
+    speeds, torques = np.array([5000.0, 6500.0]), np.array([30.0, 90.0])
+    kw = {"n_periods": 8, "steps_per_period": 96, "trajectory_every": 5, "lyapunov": True}
+    job = tvms_model.job(x0, speed_rpm=speeds, torque_nm=torques, n_transient=4, **kw).run()
+    first = job.result()
+    end_state, end_phase, end_time = first.final_state.copy(), first.final_phase, first.final_time_s
+    again = tvms_model.continue_job(job, 6000.0, -70.0).run().result()
+    fresh = tvms_model.job(
+        end_state, 6000.0, -70.0, n_transient=0, phase0=end_phase, time0_s=end_time, **kw
+    ).result()
+    for name in ("final_state", "poincare_states", "trajectory", "trajectory_time_s"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(fresh, name), err_msg=name)
+    assert (again.dte_rms_m, again.lyapunov_per_s) == (fresh.dte_rms_m, fresh.lyapunov_per_s)
+    assert again.final_phase == pytest.approx(end_phase + 8.0, abs=1e-9)
+
+
+def test_only_a_job_that_ran_can_be_continued(tvms_model: GearDynamics) -> None:
+    job = tvms_model.job(tvms_model.static_state(30.0), 5000.0, 30.0, n_periods=2, n_transient=0)
+    with pytest.raises(RuntimeError, match="ran without a failure"):
+        tvms_model.continue_job(job, 5000.0, 30.0)
+    job.run()
+    with pytest.raises(ValueError, match="torque_nm"):
+        tvms_model.continue_job(job, 5000.0, 1e7)
+
+
 def test_deterministic_and_input_not_modified(tvms_model: GearDynamics) -> None:
     x0 = tvms_model.static_state(50.0)
     copy = x0.copy()

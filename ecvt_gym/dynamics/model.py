@@ -102,6 +102,9 @@ class GearDynamics:
         #: the mesh excitation: ``excitation.kind`` is "teeth" or "sinusoid"
         self.excitation: MeshExcitation = mesh_excitation(stiffness)
         self.excitation.check_backlash(params)
+        #: the excitation's share of every stretch's divergence bound: largest half backlash + largest STE (m)
+        ex = self.excitation
+        self._excitation_bound_m = ex.half_backlash_bound_m(params) + ex.ste_bound_m(params)
         #: drive-flank mesh stiffness (n_torque, n_phase) along the tooth normal (N/m) and its ln|T| grid
         self.table_n_per_m = self.excitation.drive_table_n_per_m
         self.ln_torque_grid = self.excitation.ln_torque_grid
@@ -277,10 +280,7 @@ class GearDynamics:
         )
         v[L.P_C_MESH] = self.mesh_damping_n_s_per_m(mean_abs_torque)
         x_static = abs(float(self._static_coordinates(max_abs_torque_nm, self._k_min, 0.0)[L.S_X]))
-        ex = self.excitation
-        v[L.P_DIVERGENCE_BOUND] = 1.0e3 * (
-            ex.half_backlash_bound_m(self.params) + ex.ste_bound_m(self.params) + x_static + 1e-6
-        )
+        v[L.P_DIVERGENCE_BOUND] = 1.0e3 * (self._excitation_bound_m + x_static + 1e-6)
         return v
 
     # ----- statics ------------------------------------------------------------------------------------------
@@ -437,6 +437,36 @@ class GearDynamics:
             stats=np.empty(L.N_STAT),
             failure_hint=partial(self._failure_hint, n_steps, speeds, torques),
         )
+
+    def continue_job(self, job: StretchJob, speed_rpm: float, torque_nm: float) -> StretchJob:
+        """Rewind a job that ran to integrate ``job.n_record`` more mesh periods from where it ended, at a
+        constant pinion speed (rpm) and torque (N m).
+
+        The final state, mesh phase and time carry on; there is no transient; the RK4 steps per period, the
+        trajectory and the Lyapunov setting stay.  The job's own arrays are reused, so its previous result
+        is overwritten: read it first.  Returns the same job, ready to run (``run()``).  Integrates what
+        :meth:`job` would for the same stretch from the job's final state, without its allocations (the
+        environment's settling chunks).
+
+        :raises RuntimeError: the job has not run, or its integration failed.
+        """
+        if not job.ok:
+            raise RuntimeError("continue_job needs a job that ran without a failure")
+        speed = check_range("speed_rpm", speed_rpm, 0.0, MAX_SPEED_RPM, unit="rpm", low_inclusive=False)
+        torque = self._check_torque("torque_nm", torque_nm)
+        if job.torque_bp_nm.size != 1 or job.torque_bp_nm[0] != torque:
+            torques = np.full(1, torque)
+            job.params = self._pack(np.abs(torques), max(-torque, torque))
+            job.torque_bp_nm = torques
+        job.speed_bp_rpm = np.full(1, speed)
+        job.phase0 = float(job.stats[L.ST_FINAL_PHASE])
+        job.time0_s = float(job.stats[L.ST_FINAL_TIME])
+        job.n_transient = 0
+        job.failure_hint = partial(
+            self._failure_hint, job.steps_per_period, job.speed_bp_rpm, job.torque_bp_nm
+        )
+        job.status = None
+        return job
 
     def integrate(
         self,

@@ -345,17 +345,7 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
             or settled(pdte, ptp, code)
         ):
             break
-        job = dynamics.job(
-            res.final_state,
-            speed_rpm=plan.end_speed_rpm,
-            torque_nm=plan.end_torque_nm,
-            n_periods=settings.n_record,
-            n_transient=0,
-            phase0=res.final_phase,
-            trajectory_every=1 if plan.keep_trace else 0,
-            lyapunov=settings.lyapunov,
-            steps_per_period=res.steps_per_period,
-        ).run()
+        job = dynamics.continue_job(job, plan.end_speed_rpm, plan.end_torque_nm).run()
         n_periods += settings.n_record
     ac = min(res.dte_rms_m, 0.5 * ptp)
     aper = indicators.aperiodicity(code, settings.max_period) if settings.classify else 0.0
