@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import html
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 __all__ = [
     "CLASS_GROUPS",
@@ -65,37 +66,50 @@ class Document:
 # ----- rendering --------------------------------------------------------------------------------------------
 
 
-def _markdown_block(block: Block) -> str:
-    if isinstance(block, Heading):
-        return f"{'#' * block.level} {block.text}\n"
-    if isinstance(block, Paragraph):
-        return f"{block.text}\n"
-    if isinstance(block, Image):
-        return f"![{block.alt}]({block.file})\n"
-    lines = ["| " + " | ".join(block.header) + " |", "|" + "---|" * len(block.header)]
-    lines += ["| " + " | ".join(row) + " |" for row in block.rows]
+def _inline_html(text: str) -> str:
+    """``text`` HTML-escaped, its ``**strong**`` words in ``<strong>``."""
+    return re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", html.escape(text))
+
+
+def _markdown_table(table: Table) -> str:
+    lines = ["| " + " | ".join(table.header) + " |", "|" + "---|" * len(table.header)]
+    lines += ["| " + " | ".join(row) + " |" for row in table.rows]
     return "\n".join(lines) + "\n"
+
+
+def _html_table(table: Table) -> str:
+    lines = ["<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in table.header) + "</tr>"]
+    lines += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in table.rows]
+    return "\n".join(lines) + "\n</table>"
+
+
+class _Layouts(NamedTuple):
+    """The two layouts of one block type: Markdown (ends in a newline) and HTML (text escaped)."""
+
+    markdown: Callable[[Any], str]
+    html: Callable[[Any], str]
+
+
+#: Each block type's Markdown and HTML side by side, so that no block type has one without the other.
+_LAYOUTS: dict[type, _Layouts] = {
+    Heading: _Layouts(
+        lambda heading: f"{'#' * heading.level} {heading.text}\n",
+        lambda heading: f"<h{heading.level}>{html.escape(heading.text)}</h{heading.level}>",
+    ),
+    Paragraph: _Layouts(
+        lambda paragraph: f"{paragraph.text}\n", lambda paragraph: f"<p>{_inline_html(paragraph.text)}</p>"
+    ),
+    Image: _Layouts(
+        lambda image: f"![{image.alt}]({image.file})\n",
+        lambda image: f"<img src='{html.escape(image.file)}' alt='{html.escape(image.alt)}'>",
+    ),
+    Table: _Layouts(_markdown_table, _html_table),
+}
 
 
 def to_markdown(doc: Document) -> str:
     """The document as Markdown: a blank line after every block."""
-    return "\n".join([f"# {doc.title}\n", *(_markdown_block(b) for b in doc.blocks)])
-
-
-def _inline_html(text: str) -> str:
-    return re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", html.escape(text))
-
-
-def _html_block(block: Block) -> str:
-    if isinstance(block, Heading):
-        return f"<h{block.level}>{html.escape(block.text)}</h{block.level}>"
-    if isinstance(block, Paragraph):
-        return f"<p>{_inline_html(block.text)}</p>"
-    if isinstance(block, Image):
-        return f"<img src='{html.escape(block.file)}' alt='{html.escape(block.alt)}'>"
-    lines = ["<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in block.header) + "</tr>"]
-    lines += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in block.rows]
-    return "\n".join(lines) + "\n</table>"
+    return "\n".join([f"# {doc.title}\n", *(_LAYOUTS[type(b)].markdown(b) for b in doc.blocks)])
 
 
 _STYLE = (
@@ -110,7 +124,7 @@ def to_html(doc: Document) -> str:
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(doc.html_title or doc.title)}"
         f"</title>\n{_STYLE}</head><body>"
     )
-    body = [f"<h1>{html.escape(doc.title)}</h1>", *(_html_block(b) for b in doc.blocks)]
+    body = [f"<h1>{html.escape(doc.title)}</h1>", *(_LAYOUTS[type(b)].html(b) for b in doc.blocks)]
     return "\n".join([head, *body, "</body></html>"])
 
 
