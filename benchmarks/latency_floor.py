@@ -27,6 +27,7 @@ from numba import njit
 
 from ecvt_gym.dynamics import GearDynamics
 from ecvt_gym.dynamics import _layout as L
+from ecvt_gym.gear._mesh_stiffness_kernel import phase_cell, torque_coordinate
 
 __all__ = [
     "measure_clock_ghz",
@@ -250,28 +251,20 @@ def blended_row(model: GearDynamics, torque_nm: float, coast: bool = False) -> n
 
     Returned with one extra entry (the first repeated) so that ``row[j + 1]`` is the periodic neighbour.
     """
-    table, grid = model.table_n_per_m, model.ln_torque_grid
+    table = model.table_n_per_m
     if table.shape[0] == 1:
         row = table[0].copy()
     else:
-        t = abs(float(torque_nm))
-        lt = math.log(t) if t > 0.0 else grid[0]
-        lt = min(max(lt, grid[0]), grid[-1])
-        i0 = int(np.clip(np.searchsorted(grid, lt, side="right") - 1, 0, grid.size - 2))
-        ft = (lt - grid[i0]) / (grid[i0 + 1] - grid[i0])
+        i0, ft = torque_coordinate(model.ln_torque_grid, abs(float(torque_nm)))
         row = (1.0 - ft) * table[i0] + ft * table[i0 + 1]
     return np.append(row, row[0])
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _row_lookup(row, n_phase, phase):
-    ph = phase - math.floor(phase)
-    xp = ph * n_phase
-    j0 = int(xp)
-    if j0 >= n_phase:
-        j0 = n_phase - 1
-    fp = xp - j0
-    return row[j0] + fp * (row[j0 + 1] - row[j0])
+    """Stiffness (N/m) of a blended row at a mesh phase (cycles): periodic-linear, as the kernel reads it."""
+    j0, j1, fp = phase_cell(phase, n_phase, False)
+    return row[j0] + fp * (row[j1] - row[j0])
 
 
 @njit(cache=True, nogil=True, inline="always")
