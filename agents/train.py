@@ -127,20 +127,17 @@ def make_env(env_id: str = ENV_ID, cycles: Sequence[str] | str | None = None, **
 
 
 def _ranked_env(
-    rank: int,
-    seed: int,
-    env_id: str,
-    cycles: Sequence[str] | None,
-    env_kwargs: dict[str, Any],
-    monitor_dir: str | None,
-    override_existing: bool,
+    rank: int, seed: int, make_env_kwargs: dict[str, Any], monitor_dir: str | None, override_existing: bool
 ) -> gym.Env:
-    """Env ``rank`` of a vector env, built as ``make_vec_env`` builds it (action-space seed, Monitor)."""
+    """Env ``rank`` of a vector env, built as ``make_vec_env`` builds it (action-space seed, Monitor).
+
+    :param make_env_kwargs: the keywords of :func:`make_env` (``env_id``, ``cycles``, the env's own).
+    """
     import os
 
     from stable_baselines3.common.monitor import Monitor
 
-    env = make_env(env_id, cycles, **env_kwargs)
+    env = make_env(**make_env_kwargs)
     env.action_space.seed(seed + rank)
     path = None if monitor_dir is None else os.path.join(monitor_dir, str(rank))
     return Monitor(env, filename=path, override_existing=override_existing)
@@ -173,12 +170,13 @@ def _vec_env(
     cls = {"subproc": SubprocVecEnv, "dummy": DummyVecEnv, "batched": BatchedVecEnv}[vec_env]
     vec_kwargs = {"start_method": "spawn"} if vec_env == "subproc" else {}
     monitor = None if monitor_dir is None else str(monitor_dir)
+    make_env_kwargs = {"env_id": hp["env_id"], "cycles": cycles, **env_kwargs}
     if not variants:
         return make_vec_env(
             make_env,
             n_envs=n_envs,
             seed=seed,
-            env_kwargs={"env_id": hp["env_id"], "cycles": cycles, **env_kwargs},
+            env_kwargs=make_env_kwargs,
             vec_env_cls=cls,
             vec_env_kwargs=vec_kwargs,
             monitor_dir=monitor,
@@ -191,9 +189,7 @@ def _vec_env(
             _ranked_env,
             rank,
             seed,
-            hp["env_id"],
-            cycles,
-            {**env_kwargs, **variants[rank % len(variants)]},
+            {**make_env_kwargs, **variants[rank % len(variants)]},
             monitor,
             not resume,
         )

@@ -478,7 +478,7 @@ def _vec_fns(n: int, wrap=None):
     import functools
 
     def build(rank: int):
-        env = T._ranked_env(rank, 7, T.ENV_ID, None, {"segment_s": 6, "cycle": "udds"}, None, True)
+        env = T._ranked_env(rank, 7, {"env_id": T.ENV_ID, "segment_s": 6, "cycle": "udds"}, None, True)
         return wrap(env) if wrap is not None else env
 
     return [functools.partial(build, rank) for rank in range(n)]
