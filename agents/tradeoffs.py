@@ -3,7 +3,8 @@ front of energy against NVH over the NVH weight.
 
 ``python -m ecvt_gym_agents.tradeoffs --out docs/img [--segments us06:0:120] [--n-ratios 11] [--quick]``
 
-Both run on held-out cycle segments (``cycle:start_s:segment_s``) on the nominal gear (no gear-parameter
+Both run on held-out cycle segments (:class:`CycleSegment`, ``cycle:start_s:segment_s`` on the command
+line) on the nominal gear (no gear-parameter
 randomisation), every episode reset with the same ``seed`` and starting from the DP grid's node nearest the
 env's initial ratio, so that every policy of a study point meets the same hidden state.
 
@@ -28,7 +29,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -40,6 +41,8 @@ from .benchmark import TERM_GROUPS, JerkAwarePolicy, rollout_infos
 from .dp import DPResult, dp_schedule, normalised_score, replay_schedule
 
 __all__ = [
+    "CycleSegment",
+    "DEFAULT_SEGMENT",
     "RATE_LIMITS_PER_S",
     "NVH_FACTORS",
     "REFERENCE_POLICIES",
@@ -64,6 +67,21 @@ REFERENCE_POLICIES = ("efficiency rule", "one-step oracle", "jerk-aware rule")
 NVH_TERM = "dte_excess_rms_um"
 
 _DEFAULT_WEIGHTS = RewardWeights()
+
+
+class CycleSegment(NamedTuple):
+    """Where a study runs: ``segment_s`` seconds of the drive cycle ``cycle`` from ``start_s`` (s)."""
+
+    cycle: str
+    start_s: int
+    segment_s: int
+
+    def __str__(self) -> str:
+        return f"{self.cycle}@{self.start_s}+{self.segment_s}s"
+
+
+#: the studies' default segment: the first 120 s of US06
+DEFAULT_SEGMENT = CycleSegment("us06", 0, 120)
 
 
 def make_env(
@@ -145,9 +163,7 @@ def _dp(
 
 def rate_limit_study(
     rate_limits_per_s: Sequence[float] = RATE_LIMITS_PER_S,
-    cycle: str = "us06",
-    start_s: int = 0,
-    segment_s: int = 120,
+    segment: CycleSegment = DEFAULT_SEGMENT,
     n_ratios: int = 11,
     seed: int = 0,
     policies: Callable[[], dict[str, RatioPolicy]] = reference_policies,
@@ -156,17 +172,20 @@ def rate_limit_study(
 ) -> dict[str, Any]:
     """The DP and the reference policies at each variator rate limit (see the module).
 
+    :param segment: the cycle segment every episode runs (a ``(cycle, start_s, segment_s)`` tuple serves).
+    :param n_ratios: ratios of the DP grid.
     :param policies: returns fresh policies by name; must include ``"efficiency rule"`` (the score's zero).
     :return: ``{"cycle", "start_s", "segment_s", "n_ratios", "seed", "rate_limits_per_s", "points"}``; each
         point: ``rate_limit_per_s``, ``summary`` (name -> :func:`episode_summary`, the DP under ``"DP"``),
         ``gap`` (DP - rule return), ``score`` (name -> normalised score), ``dp_predicted``,
         ``dp_simulations``, ``dp_seconds``.
     """
+    segment = CycleSegment(*segment)
     points = []
     for rate in rate_limits_per_s:
-        env = make_env(cycle, segment_s, rate_limit_per_s=rate, variator=variator)
-        result, dp_summary, seconds = _dp(env, n_ratios, seed, {"start_s": start_s})
-        options = {"start_s": start_s, "ratio": result.start_ratio}
+        env = make_env(segment.cycle, segment.segment_s, rate_limit_per_s=rate, variator=variator)
+        result, dp_summary, seconds = _dp(env, n_ratios, seed, {"start_s": segment.start_s})
+        options = {"start_s": segment.start_s, "ratio": result.start_ratio}
         summary = {name: _rollout(env, p, seed, options) for name, p in policies().items()}
         summary["DP"] = dp_summary
         rule = summary["efficiency rule"]["return"]
@@ -183,11 +202,9 @@ def rate_limit_study(
             }
         )
         if log is not None:
-            log(f"{cycle}@{start_s}+{segment_s}s rate {rate:g}/s: DP {seconds:.0f} s, gap {best - rule:+.2f}")
+            log(f"{segment} rate {rate:g}/s: DP {seconds:.0f} s, gap {best - rule:+.2f}")
     return {
-        "cycle": cycle,
-        "start_s": start_s,
-        "segment_s": segment_s,
+        **segment._asdict(),
         "n_ratios": n_ratios,
         "seed": seed,
         "rate_limits_per_s": [float(r) for r in rate_limits_per_s],
@@ -197,9 +214,7 @@ def rate_limit_study(
 
 def pareto_study(
     nvh_factors: Sequence[float] = NVH_FACTORS,
-    cycle: str = "us06",
-    start_s: int = 0,
-    segment_s: int = 120,
+    segment: CycleSegment = DEFAULT_SEGMENT,
     n_ratios: int = 11,
     seed: int = 0,
     rate_limit_per_s: float | None = None,
@@ -208,17 +223,21 @@ def pareto_study(
 ) -> dict[str, Any]:
     """The DP schedule of each NVH weighting and the efficiency rule's point (see the module).
 
+    :param segment: as in :func:`rate_limit_study`.
     :return: ``{"cycle", "start_s", "segment_s", "n_ratios", "seed", "rate_limit_per_s",
         "nvh_weight_default", "points", "rule"}``; each point: ``nvh_factor``, ``nvh_weight``, ``summary``
         (:func:`episode_summary` of the replayed DP, its ``return`` under that point's weights),
         ``dp_seconds``; ``rule``: the rule's summary under the default weights.
     """
+    segment = CycleSegment(*segment)
     base = getattr(_DEFAULT_WEIGHTS, NVH_TERM)
     points = []
     start_ratio = None
     for factor in nvh_factors:
-        env = make_env(cycle, segment_s, rate_limit_per_s, nvh_factor=factor, variator=variator)
-        result, summary, seconds = _dp(env, n_ratios, seed, {"start_s": start_s})
+        env = make_env(
+            segment.cycle, segment.segment_s, rate_limit_per_s, nvh_factor=factor, variator=variator
+        )
+        result, summary, seconds = _dp(env, n_ratios, seed, {"start_s": segment.start_s})
         start_ratio = result.start_ratio
         points.append(
             {
@@ -230,16 +249,16 @@ def pareto_study(
         )
         if log is not None:
             log(
-                f"{cycle}@{start_s}+{segment_s}s NVH x{factor:g}: DP {seconds:.0f} s, loss "
+                f"{segment} NVH x{factor:g}: DP {seconds:.0f} s, loss "
                 f"{summary['loss_kj']:.1f} kJ, NVH {summary['nvh_um_mean']:.4f} um/step"
             )
-    env = make_env(cycle, segment_s, rate_limit_per_s, variator=variator)
-    options = {"start_s": start_s} if start_ratio is None else {"start_s": start_s, "ratio": start_ratio}
+    env = make_env(segment.cycle, segment.segment_s, rate_limit_per_s, variator=variator)
+    options = {"start_s": segment.start_s}
+    if start_ratio is not None:
+        options["ratio"] = start_ratio
     rule = _rollout(env, EfficiencyOptimalPolicy(), seed, options)
     return {
-        "cycle": cycle,
-        "start_s": start_s,
-        "segment_s": segment_s,
+        **segment._asdict(),
         "n_ratios": n_ratios,
         "seed": seed,
         "rate_limit_per_s": float(env.max_ratio_rate_per_s),
@@ -365,13 +384,13 @@ def markdown(rate_studies: Sequence[dict[str, Any]], pareto: dict[str, Any] | No
     return "\n".join(lines)
 
 
-def _segment(text: str) -> tuple[str, int, int]:
-    """``cycle:start_s:segment_s`` -> its parts."""
+def _segment(text: str) -> CycleSegment:
+    """``cycle:start_s:segment_s`` -> the segment."""
     parts = text.split(":")
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"a segment is cycle:start_s:segment_s, got {text!r}")
     try:
-        return parts[0], int(parts[1]), int(parts[2])
+        return CycleSegment(parts[0], int(parts[1]), int(parts[2]))
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"start_s and segment_s must be integers, got {text!r}") from exc
 
@@ -398,7 +417,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     quick = args.quick
-    segments = args.segments or [("us06", 55, 6) if quick else ("us06", 0, 120)]
+    segments = args.segments or [CycleSegment("us06", 55, 6) if quick else DEFAULT_SEGMENT]
     rates = args.rate_limits or ((0.5, 1.5) if quick else RATE_LIMITS_PER_S)
     factors = args.nvh_factors or ((0.0, 1.0, 4.0) if quick else NVH_FACTORS)
     n_ratios = args.n_ratios or (3 if quick else 11)
@@ -411,13 +430,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     rate_studies = []
     if args.skip != "rate":
-        for cycle, start, length in segments:
-            rate_studies.append(rate_limit_study(rates, cycle, start, length, n_ratios, args.seed, log=log))
+        for segment in segments:
+            rate_studies.append(rate_limit_study(rates, segment, n_ratios, args.seed, log=log))
         log(f"wrote {plot_rate_limit(rate_studies, out / 'score_vs_rate_limit.png')}")
     pareto = None
     if args.skip != "pareto":
-        cycle, start, length = segments[0]
-        pareto = pareto_study(factors, cycle, start, length, n_ratios, args.seed, log=log)
+        pareto = pareto_study(factors, segments[0], n_ratios, args.seed, log=log)
         log(f"wrote {plot_pareto(pareto, out / 'pareto_energy_nvh.png')}")
     text = markdown(rate_studies, pareto)
     (out / "tradeoffs.md").write_text(text + "\n", encoding="utf-8")

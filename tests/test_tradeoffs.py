@@ -6,11 +6,11 @@ import math
 
 import pytest
 
-from ecvt_gym_agents.tradeoffs import main, pareto_study, rate_limit_study, reference_policies
+from ecvt_gym_agents.tradeoffs import CycleSegment, main, pareto_study, rate_limit_study, reference_policies
 
 # US06 55-61 s: a deceleration into a stop where the DP beats the rule by about 0.26 and the NVH weight
 # changes the optimum
-SEGMENT = {"cycle": "us06", "start_s": 55, "segment_s": 6}
+SEGMENT = CycleSegment("us06", 55, 6)
 N_RATIOS = 5
 # no lag and a rate limit that crosses the range in one interval: every grid node is reachable, so the
 # reference policies restricted to the DP's grid drive paths that the DP searches
@@ -23,14 +23,12 @@ def _on_grid_policies():
 
 @pytest.fixture(scope="module")
 def rate_study() -> dict:
-    return rate_limit_study(
-        (2.0,), **SEGMENT, n_ratios=N_RATIOS, policies=_on_grid_policies, variator=ON_GRID
-    )
+    return rate_limit_study((2.0,), SEGMENT, n_ratios=N_RATIOS, policies=_on_grid_policies, variator=ON_GRID)
 
 
 @pytest.fixture(scope="module")
 def pareto() -> dict:
-    return pareto_study((0.0, 1.0, 8.0), **SEGMENT, n_ratios=N_RATIOS)
+    return pareto_study((0.0, 1.0, 8.0), SEGMENT, n_ratios=N_RATIOS)
 
 
 def test_dp_is_best_on_its_grid_and_scores_are_finite(rate_study: dict) -> None:
@@ -51,9 +49,7 @@ def test_dp_is_best_on_its_grid_and_scores_are_finite(rate_study: dict) -> None:
 
 
 def test_rate_study_is_deterministic(rate_study: dict) -> None:
-    again = rate_limit_study(
-        (2.0,), **SEGMENT, n_ratios=N_RATIOS, policies=_on_grid_policies, variator=ON_GRID
-    )
+    again = rate_limit_study((2.0,), SEGMENT, n_ratios=N_RATIOS, policies=_on_grid_policies, variator=ON_GRID)
     for name, row in rate_study["points"][0]["summary"].items():
         assert again["points"][0]["summary"][name] == row, name
 
@@ -67,7 +63,7 @@ def test_pareto_front_nvh_falls_as_its_weight_grows(pareto: dict) -> None:
     assert loss[-1] >= loss[0] - 1e-6  # ... at a price in energy (a front, not a free lunch)
     for p in pareto["points"]:
         assert all(math.isfinite(v) for v in p["summary"].values())
-    assert pareto["rule"]["steps"] == SEGMENT["segment_s"]
+    assert pareto["rule"]["steps"] == SEGMENT.segment_s
 
 
 def test_command_writes_figures_and_table(tmp_path) -> None:
