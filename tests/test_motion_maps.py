@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecvt_gym.analysis.basins import UNRESOLVED, basins_of_attraction
+from ecvt_gym.analysis.basins import UNRESOLVED, Attractor, BasinResult, basins_of_attraction
 from ecvt_gym.analysis.classify import classify_motion
 from ecvt_gym.analysis.lyapunov_exponents import lyapunov_spectrum
 from ecvt_gym.analysis.orbits import find_periodic_orbit
-from ecvt_gym.analysis.regime_maps import regime_map
+from ecvt_gym.analysis.regime_maps import RegimeMap, regime_map
 from ecvt_gym.dynamics import GearDynamics
 from ecvt_gym.dynamics._layout import S_V_X, S_X
 from ecvt_gym.dynamics.single_dof import SingleDofBacklash
@@ -103,6 +103,20 @@ def test_regime_map_points_equal_independent_integrations(gear):
             code = classify_motion(pts, lyapunov=res.lyapunov_per_s / gear.mesh_frequency_hz(s)).code
             assert rmap.codes[i, j] == code
     assert rmap.codes[1, 0] == 1  # 6000 rpm, 100 N m: 1T (the shooting test's stable orbit)
+
+
+def test_saved_maps_name_the_file_numpy_writes(tmp_path):
+    """``save_npz`` returns the archive written, ``.npz`` appended by numpy to a name without it."""
+    grid = np.zeros((2, 3))
+    regimes = RegimeMap(np.arange(3.0), np.arange(2.0), np.ones((2, 3), int), grid, grid, grid, 0.0)
+    one_orbit = Attractor("1T", 1, np.zeros((1, 10)), 1.0)
+    basins = BasinResult(("dte_m", "v_dte_m_s"), (np.arange(3.0), np.arange(2.0)), grid, [one_orbit], 0.0)
+    for result, key in ((regimes, "codes"), (basins, "labels")):
+        for name, written in (("a.npz", "a.npz"), ("b", "b.npz"), ("c.dat", "c.dat.npz")):
+            path = result.save_npz(tmp_path / f"{key}_{name}")
+            assert path == tmp_path / f"{key}_{written}" and path.is_file()
+            with np.load(path) as data:
+                np.testing.assert_array_equal(data[key], getattr(result, key))
 
 
 def test_bad_grid_inputs(gear):

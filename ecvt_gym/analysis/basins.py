@@ -27,6 +27,7 @@ from ..dynamics import GearDynamics
 from ..dynamics._layout import N_STATE, S_X, STATE_NAMES
 from ..dynamics.single_dof import SingleDofBacklash
 from ..dynamics.tangent import state_scales
+from ._npz import save_compressed_npz
 from .classify import code_to_label
 from .regime_maps import classify_points, run_grid_points
 
@@ -93,8 +94,8 @@ class BasinResult:
         }
 
     def save_npz(self, path: str | Path) -> Path:
-        path = Path(path)
-        np.savez_compressed(
+        """The label grid, its axes, the attractors and the summary (JSON); returns the file written."""
+        return save_compressed_npz(
             path,
             labels=self.labels,
             first=self.axis_values[0],
@@ -104,7 +105,6 @@ class BasinResult:
             attractor_fractions=np.array([a.fraction for a in self.attractors]),
             summary_json=np.array(json.dumps(self.summary())),
         )
-        return path
 
     def plot(self, ax: Any = None) -> Any:
         import matplotlib.pyplot as plt
@@ -213,11 +213,11 @@ def basins_of_attraction(
     t0 = time.perf_counter()
     points = run_grid_points(
         model,
-        np.full(n, speed),
-        np.full(n, torque),
-        grid.reshape(n, N_STATE),
-        n_transient,
-        n_record,
+        speeds_rpm=np.full(n, speed),
+        torques_nm=np.full(n, torque),
+        initial_states=grid.reshape(n, N_STATE),
+        n_transient=n_transient,
+        n_record=n_record,
         phase0=phase0,
         steps_per_period=steps_per_period,
         backend=backend,

@@ -19,6 +19,7 @@ import numpy as np
 from .._validation import check_choice
 from ..dynamics import MESH_STAT_NAMES, STAT_NAMES
 from ..dynamics._layout import STATUS_OK, STATUS_TEXT
+from ._npz import save_compressed_npz
 
 __all__ = ["BifurcationResult", "SweepBranchView", "MOTION_STAT_NAMES"]
 
@@ -211,7 +212,6 @@ class BifurcationResult:
 
     def save_npz(self, path: str | Path) -> Path:
         """Save every array and the settings to a compressed ``.npz`` file; returns the path written."""
-        path = Path(path)
         arrays = {name: getattr(self, name) for name in self._ARRAYS}
         arrays["directions"] = arrays["directions"].astype("U4")
         arrays["labels"] = arrays["labels"].astype("U8")
@@ -221,8 +221,7 @@ class BifurcationResult:
         arrays["settings_json"] = np.array(json.dumps(self.settings))
         for name, values in self.mesh_statistics.items():
             arrays[name] = values
-        np.savez_compressed(path, **arrays)
-        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+        return save_compressed_npz(path, **arrays)
 
     @classmethod
     def load_npz(cls, path: str | Path) -> BifurcationResult:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -36,6 +37,7 @@ from ..dynamics._layout import N_STATE, S_X
 from ..dynamics.parameters import DynamicParameters
 from ..dynamics.single_dof import SingleDofBacklash
 from ..dynamics.tangent import state_scales, tangent_map
+from ._npz import save_compressed_npz
 from .orbits import PeriodicOrbit, ShootingError, find_periodic_orbit, orbit_from_tangent
 
 __all__ = ["OrbitFamily", "OrbitBranch", "SpecialPoint", "continue_orbit", "switch_branch"]
@@ -231,9 +233,10 @@ class OrbitBranch:
             "settings": dict(self.settings),
         }
 
-    def save_npz(self, path) -> None:
+    def save_npz(self, path: str | Path) -> Path:
+        """The branch's arrays and its special points; returns the file written."""
         mult = np.array([o.multipliers for o in self.orbits])
-        np.savez_compressed(
+        return save_compressed_npz(
             path,
             parameter=np.array(self.parameter),
             values=self.values,

@@ -24,6 +24,7 @@ from ..distributed import Backend, map_chunks, resolve_backend
 from ..distributed.sweep_chunks import gather_points
 from ..dynamics import GearDynamics, SweepPoints
 from ..dynamics._layout import N_STATE, S_V_X, S_X
+from ._npz import save_compressed_npz
 from .classify import classify_motion, code_to_label
 
 __all__ = ["RegimeMap", "regime_map", "run_grid_points", "classify_points"]
@@ -151,8 +152,8 @@ class RegimeMap:
         }
 
     def save_npz(self, path: str | Path) -> Path:
-        path = Path(path)
-        np.savez_compressed(
+        """The grid's arrays and the settings (JSON); returns the file written."""
+        return save_compressed_npz(
             path,
             speeds_rpm=self.speeds_rpm,
             torques_nm=self.torques_nm,
@@ -162,7 +163,6 @@ class RegimeMap:
             contact_loss_share=self.contact_loss_share,
             settings_json=np.array(json.dumps(self.settings)),
         )
-        return path
 
     def plot(self, axes: Any = None) -> Any:
         """Two panels: the motion class per point and the largest Lyapunov exponent."""
