@@ -17,13 +17,12 @@ best round): it bounds the env's rate from above whatever the Python around it c
 from __future__ import annotations
 
 import argparse
-import time
 
 import gymnasium
 
 import ecvt_gym  # noqa: F401  (registers ECVTGear-v0)
 
-from .bench_env import gear_kernel_timer
+from .bench_env import env_steps_per_second
 
 
 def _makers() -> dict[str, object]:
@@ -47,21 +46,9 @@ def _makers() -> dict[str, object]:
 
 def steps_per_second(env: gymnasium.Env, n_steps: int, seed: int) -> tuple[float, float]:
     """Random-action steps per second after a warm-up, and the wall time per step (us) inside the compiled
-    gear integration (0 for an env without it)."""
-    env.action_space.seed(seed)
-    env.reset(seed=seed)
-    for _ in range(20):  # warm-up (compilation, caches)
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        if term or trunc:
-            env.reset()
-    with gear_kernel_timer() as kernel:
-        t0 = time.perf_counter()
-        for _ in range(n_steps):
-            _, _, term, trunc, _ = env.step(env.action_space.sample())
-            if term or trunc:
-                env.reset()
-        wall = time.perf_counter() - t0
-    return n_steps / wall, kernel["s"] / n_steps * 1e6
+    gear integration (0 for an env without it): :func:`.bench_env.env_steps_per_second` on ``env``."""
+    run = env_steps_per_second(n_steps, seed=seed, env=env)
+    return run["rate"], run["kernel_us"]
 
 
 def main(argv: list[str] | None = None) -> int:
