@@ -79,6 +79,13 @@ class CycleSegment(NamedTuple):
     def __str__(self) -> str:
         return f"{self.cycle}@{self.start_s}+{self.segment_s}s"
 
+    @classmethod
+    def of(cls, segment: Sequence[Any]) -> CycleSegment:
+        """``segment`` (a ``CycleSegment`` or any ``(cycle, start_s, segment_s)`` sequence) as a segment."""
+        if isinstance(segment, str):
+            raise TypeError(f"segment must be (cycle, start_s, segment_s), not the cycle name {segment!r}")
+        return cls(*segment)
+
 
 #: the studies' default segment: the first 120 s of US06
 DEFAULT_SEGMENT = CycleSegment("us06", 0, 120)
@@ -180,7 +187,7 @@ def rate_limit_study(
         ``gap`` (DP - rule return), ``score`` (name -> normalised score), ``dp_predicted``,
         ``dp_simulations``, ``dp_seconds``.
     """
-    segment = CycleSegment(*segment)
+    segment = CycleSegment.of(segment)
     points = []
     for rate in rate_limits_per_s:
         env = make_env(segment.cycle, segment.segment_s, rate_limit_per_s=rate, variator=variator)
@@ -229,7 +236,7 @@ def pareto_study(
         (:func:`episode_summary` of the replayed DP, its ``return`` under that point's weights),
         ``dp_seconds``; ``rule``: the rule's summary under the default weights.
     """
-    segment = CycleSegment(*segment)
+    segment = CycleSegment.of(segment)
     base = getattr(_DEFAULT_WEIGHTS, NVH_TERM)
     points = []
     start_ratio = None

@@ -78,3 +78,5 @@ def test_command_writes_figures_and_table(tmp_path) -> None:
 def test_bad_segment_is_refused() -> None:
     with pytest.raises(SystemExit):
         main(["--out", "unused", "--segments", "us06:0"])
+    with pytest.raises(TypeError, match="cycle name 'us06'"):
+        rate_limit_study((2.0,), "us06")  # the cycle alone, as before CycleSegment
