@@ -7,7 +7,7 @@ repository root runs the same code):
   ecvt_gym_agents.train``), resumable from any moment; :mod:`.config` reads the YAML files, :mod:`.run_record`
   keeps the run directory, :mod:`.callbacks` holds the evaluation callback and progress bar;
 * :mod:`.baselines` - fixed, efficiency-optimal, lookahead-oracle and random policies with the SB3
-  ``predict`` interface;
+  ``predict`` interface; :mod:`.residual` - residual actions around the efficiency rule (``residual_span``);
 * :mod:`.evaluate` - deterministic evaluation on held-out cycles -> markdown table and plots
   (``python -m ecvt_gym_agents.evaluate``);
 * :mod:`.vec_env` - ``BatchedVecEnv``, the training envs' gear windows integrated together;

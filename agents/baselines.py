@@ -99,7 +99,7 @@ class RatioPolicy:
     def _current_ratio(self) -> float:
         return float(self.env.current_ratio)
 
-    def _action_for_ratio(self, ratio: float) -> np.ndarray:
+    def action_for_ratio(self, ratio: float) -> np.ndarray:
         """The action commanding ``ratio`` in the env's convention, inside its action box."""
         space = self.env.action_space
         action = np.asarray(self.env.ratio_to_action(float(ratio)), dtype=np.float32).reshape(1)
@@ -162,7 +162,7 @@ class FixedRatioPolicy(RatioPolicy):
         lo, hi = ratio_bounds(self.env)
         if self.ratio is not None:
             check_range("ratio", self.ratio, lo, hi)
-        self._action = self._action_for_ratio(0.5 * (lo + hi) if self.ratio is None else self.ratio)
+        self._action = self.action_for_ratio(0.5 * (lo + hi) if self.ratio is None else self.ratio)
         return self
 
     def _act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
@@ -218,7 +218,7 @@ class EfficiencyOptimalPolicy(RatioPolicy):
         return self._pick(self._grid, np.asarray(points.traction_deficit_nm), maximise=False)
 
     def _act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
-        return self._action_for_ratio(self.optimal_ratio())
+        return self.action_for_ratio(self.optimal_ratio())
 
     def __repr__(self) -> str:
         return f"EfficiencyOptimalPolicy(n_candidates={self.n_candidates})"
@@ -285,7 +285,7 @@ class LookaheadPolicy(RatioPolicy):
         if rewards.shape != ratios.shape:
             raise RuntimeError(f"lookahead_rewards returned shape {rewards.shape}, expected {ratios.shape}")
         rewards = np.where(np.isfinite(rewards), rewards, -np.inf)
-        return self._action_for_ratio(self._pick(ratios, rewards, maximise=True))
+        return self.action_for_ratio(self._pick(ratios, rewards, maximise=True))
 
     def __repr__(self) -> str:
         return (

@@ -106,7 +106,7 @@ class JerkAwarePolicy(RatioPolicy):
                 + w.unmet_power_kw * e[L.E_UNMET] / dt / 1000.0
                 + w.ratio_jerk_per_s2 * abs(rate - state.ratio_rate_per_s) / dt
             )
-        return self._action_for_ratio(self._pick(grid, costs, maximise=False))
+        return self.action_for_ratio(self._pick(grid, costs, maximise=False))
 
 
 def rollout_infos(

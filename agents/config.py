@@ -99,7 +99,10 @@ OWN_KEYS = {
     "eval_env_kwargs",
     "env_variants",
     "checkpoint_freq",
+    "residual_span",
 }
+#: largest ``residual_span`` (ratio units per unit action, :mod:`.residual`); the default variator range is 2
+MAX_RESIDUAL_SPAN = 2.0
 _NORMALIZE_KEYS = {"norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon"}
 _DEFAULTS: dict[str, Any] = {
     "algo": "PPO",
@@ -114,12 +117,22 @@ _DEFAULTS: dict[str, Any] = {
     "eval_env_kwargs": {},
     "env_variants": None,
     "checkpoint_freq": 10_000,
+    "residual_span": None,
 }
 
 
 # ----------------------------------------------------------------------------------------------------------
 # hyperparameter files
 # ----------------------------------------------------------------------------------------------------------
+def residual_span_of(hyperparams: dict[str, Any]) -> float | None:
+    """The validated ``residual_span`` of a hyperparameter block (None: the policy commands the ratio itself;
+    else its actions correct the efficiency rule's ratio by up to that much, :mod:`.residual`)."""
+    span = hyperparams.get("residual_span")
+    if span is None:
+        return None
+    return check_range("residual_span", span, 0.0, MAX_RESIDUAL_SPAN, low_inclusive=False)
+
+
 def _activation(name: str) -> Any:
     import torch.nn as nn
 
@@ -298,6 +311,7 @@ def load_hyperparams(path: str | Path = DEFAULT_CONFIG, env_id: str = ENV_ID) ->
         if not isinstance(cycles, list) or not cycles or not all(isinstance(c, str) for c in cycles):
             raise ValueError("train_cycles must be a non-empty list of cycle names")
         hp["train_cycles"] = list(cycles)
+    hp["residual_span"] = residual_span_of(hp)
     check_batch_size(hp)
     hp["env_id"] = env_id
     return hp

@@ -46,9 +46,10 @@ import numpy as np
 from ecvt_gym._validation import check_int_range
 
 from ._cli import check_writable_dir, command_main
-from .baselines import BASELINE_NAMES, RatioPolicy, make_baseline, ratio_bounds
-from .config import ENV_ID, algo_class, schedule_objects
+from .baselines import BASELINE_NAMES, EfficiencyOptimalPolicy, RatioPolicy, make_baseline, ratio_bounds
+from .config import ENV_ID, algo_class, residual_span_of, schedule_objects
 from .plots import plot_operating_points, plot_ratio
+from .residual import residual_ratio
 from .run_record import model_paths, saved_algo
 
 __all__ = [
@@ -96,12 +97,13 @@ class TrainedPolicy(RatioPolicy):
     """A saved SB3 model, PPO or SAC (+ its VecNormalize statistics), with the baselines' ``predict``.
 
     The algorithm is read from the saved file (:func:`.run_record.saved_algo`); ``name`` is ``"ppo"`` or
-    ``"sac"``.  Observations are normalised with the saved running statistics (frozen, as at evaluation time
-    in SB3); actions are the policy mean (``deterministic=True``, the default of ``predict``).  The model's
-    actions are in the normalised convention it was trained in (``Box(-1, 1)``); bound to an env with
-    ``action_type="ratio"`` the policy hands that env the same commanded ratio in its own convention.  The
-    training schedules saved in the model are not loaded (:func:`.config.schedule_objects`): a model loads
-    whatever name its training imported this package under.
+    ``"sac"`` (``"residual ppo"`` ...: a model whose training record names a ``residual_span`` corrects the
+    efficiency rule's ratio, :mod:`.residual`; it then needs the env bound). Observations are normalised with
+    the saved running statistics (frozen, as at evaluation time in SB3); actions are the policy mean
+    (``deterministic=True``, the default of ``predict``). The model's actions are in the normalised convention
+    it was trained in (``Box(-1, 1)``); bound to an env with ``action_type="ratio"`` the policy hands that env
+    the same commanded ratio in its own convention. The training schedules saved in the model are not loaded
+    (:func:`.config.schedule_objects`): a model loads whatever name its training imported this package under.
 
     :param model: base path of the model: ``BASE.zip`` and, if present, ``BASE_vecnormalize.pkl``.
     :param env: optional environment to bind (only checked: the policy acts on observations alone).
@@ -132,6 +134,13 @@ class TrainedPolicy(RatioPolicy):
                 self.obs_normalizer = pickle.load(fh)
             self.obs_normalizer.training = False
         self.record = json.loads(json_path.read_text(encoding="utf-8")) if json_path.is_file() else None
+        blocks = (self.record or {}).get("hyperparams") or {}
+        #: the residual span of the training (None: the model commands the ratio itself)
+        self.residual_span = residual_span_of(blocks.get(self.record.get("env_id"), {})) if blocks else None
+        self._rule: EfficiencyOptimalPolicy | None = None
+        if self.residual_span is not None:
+            self.name = f"residual {self.name}"
+            self.needs_env = True
         super().__init__(env)
 
     def bind(self, env: Any) -> TrainedPolicy:
@@ -147,6 +156,8 @@ class TrainedPolicy(RatioPolicy):
         space = self.model.action_space
         unit_box = bool(np.all(space.low == -1.0) and np.all(space.high == 1.0))
         self._to_ratio = unit_box and getattr(core, "action_type", "normalized") == "ratio"
+        if self.residual_span is not None:
+            self._rule = EfficiencyOptimalPolicy(env=env)
         return self
 
     def _act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
@@ -155,10 +166,19 @@ class TrainedPolicy(RatioPolicy):
             obs = self.obs_normalizer.normalize_obs(obs).astype(np.float32)
         action, _ = self.model.predict(obs, deterministic=deterministic)
         action = np.asarray(action, dtype=np.float32)
+        if self.residual_span is not None:
+            if self._rule is None:
+                raise RuntimeError(f"{self!r} corrects the efficiency rule: bind it to an env first")
+            env = self.env
+            return self.action_for_ratio(
+                residual_ratio(
+                    self._rule.optimal_ratio(), action, self.residual_span, env.ratio_min, env.ratio_max
+                )
+            )
         if self._to_ratio:
             a = float(np.clip(action.reshape(-1)[0], -1.0, 1.0))
             env = self.env
-            return self._action_for_ratio(env.ratio_min + 0.5 * (a + 1.0) * (env.ratio_max - env.ratio_min))
+            return self.action_for_ratio(env.ratio_min + 0.5 * (a + 1.0) * (env.ratio_max - env.ratio_min))
         return action
 
     def __repr__(self) -> str:

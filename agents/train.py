@@ -67,6 +67,7 @@ from .config import (
     load_hyperparams,
     schedule_objects,
 )
+from .residual import ResidualRatioActions
 from .run_record import (
     RunRecord,
     StopRequest,
@@ -104,7 +105,12 @@ PROG = f"python -m {__package__}.train"
 # ----------------------------------------------------------------------------------------------------------
 # environments
 # ----------------------------------------------------------------------------------------------------------
-def make_env(env_id: str = ENV_ID, cycles: Sequence[str] | str | None = None, **env_kwargs: Any) -> gym.Env:
+def make_env(
+    env_id: str = ENV_ID,
+    cycles: Sequence[str] | str | None = None,
+    residual_span: float | None = None,
+    **env_kwargs: Any,
+) -> gym.Env:
     """One training or evaluation env: ``gym.make(env_id, cycle=cycles, **env_kwargs)``.
 
     ``ECVTGear-v0`` takes a list of cycle names and draws one per episode with its own seeded generator, so
@@ -113,17 +119,18 @@ def make_env(env_id: str = ENV_ID, cycles: Sequence[str] | str | None = None, **
 
     :param env_id: registered environment id.
     :param cycles: ``None`` (the env's default cycle, or an env without cycles), one name, or several.
+    :param residual_span: None, or the env with residual actions around the efficiency rule
+        (:class:`.residual.ResidualRatioActions`, the ``residual_span`` hyperparameter).
     :param env_kwargs: further keywords of the environment.
     """
     import ecvt_gym  # noqa: F401  (registers ECVTGear-v0 in this process, also in subprocess workers)
 
-    if cycles is None:
-        return gym.make(env_id, **env_kwargs)
-    if not isinstance(cycles, str):
+    if cycles is not None and not isinstance(cycles, str):
         cycles = list(cycles)
         if len(cycles) == 1:
             cycles = cycles[0]
-    return gym.make(env_id, cycle=cycles, **env_kwargs)
+    env = gym.make(env_id, **env_kwargs) if cycles is None else gym.make(env_id, cycle=cycles, **env_kwargs)
+    return env if residual_span is None else ResidualRatioActions(env, residual_span)
 
 
 def _ranked_env(
@@ -170,7 +177,12 @@ def _vec_env(
     cls = {"subproc": SubprocVecEnv, "dummy": DummyVecEnv, "batched": BatchedVecEnv}[vec_env]
     vec_kwargs = {"start_method": "spawn"} if vec_env == "subproc" else {}
     monitor = None if monitor_dir is None else str(monitor_dir)
-    make_env_kwargs = {"env_id": hp["env_id"], "cycles": cycles, **env_kwargs}
+    make_env_kwargs = {
+        "env_id": hp["env_id"],
+        "cycles": cycles,
+        "residual_span": hp["residual_span"],
+        **env_kwargs,
+    }
     if not variants:
         return make_vec_env(
             make_env,
