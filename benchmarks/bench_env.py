@@ -53,6 +53,26 @@ def gear_kernel_timer() -> Iterator[dict[str, float]]:
         kernels.integrate_stretch = original
 
 
+def random_steps(env: gymnasium.Env, n_steps: int) -> tuple[float, int]:
+    """Wall time (s) of ``n_steps`` random-action steps of ``env`` (reset at episode ends), and the resets."""
+    resets = 0
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            env.reset()
+            resets += 1
+    return time.perf_counter() - t0, resets
+
+
+def seeded_warm_up(env: gymnasium.Env, seed: int, n_steps: int) -> None:
+    """Reset ``env`` and seed its action space with ``seed``, then take ``n_steps`` random steps (compilation,
+    caches)."""
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    random_steps(env, n_steps)
+
+
 def env_steps_per_second(
     n_steps: int, warmup: int = 20, seed: int = 0, env: gymnasium.Env | None = None
 ) -> dict[str, float]:
@@ -64,21 +84,9 @@ def env_steps_per_second(
     """
     owned = env is None
     env = gymnasium.make("ECVTGear-v0") if owned else env
-    env.reset(seed=seed)
-    env.action_space.seed(seed)
-    for _ in range(warmup):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        if term or trunc:
-            env.reset()
-    resets = 0
+    seeded_warm_up(env, seed, warmup)
     with gear_kernel_timer() as kernel:
-        t0 = time.perf_counter()
-        for _ in range(n_steps):
-            _, _, term, trunc, _ = env.step(env.action_space.sample())
-            if term or trunc:
-                env.reset()
-                resets += 1
-        wall = time.perf_counter() - t0
+        wall, resets = random_steps(env, n_steps)
     if owned:
         env.close()
     return {

@@ -23,6 +23,8 @@ from ecvt_gym.drivetrain import powertrain, variator
 from ecvt_gym.dynamics import jobs, model
 from ecvt_gym.envs import actions, ecvt_gear, gear_window, indicators, interval, reward
 
+from .bench_env import random_steps, seeded_warm_up
+
 #: (label, owner, attribute): the parts of a step, outermost first; a module attribute is wrapped where its
 #: caller looks it up (the env calls interval.begin_interval through ecvt_gear, and so on)
 PARTS = (
@@ -79,19 +81,9 @@ def profile(n_steps: int, fixed_window: bool = False, seed: int = 0) -> tuple[fl
     """``(us per env step, {label: [us per env step, calls per env step]})`` over ``n_steps`` seeded steps."""
     kwargs = {"settle_max_periods": 0} if fixed_window else {}
     env = gymnasium.make("ECVTGear-v0", **kwargs)
-    env.reset(seed=seed)
-    env.action_space.seed(seed)
-    for _ in range(100):  # warm-up: compilation, caches
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        if term or trunc:
-            env.reset()
+    seeded_warm_up(env, seed, 100)
     with counted() as counters:
-        t0 = time.perf_counter()
-        for _ in range(n_steps):
-            _, _, term, trunc, _ = env.step(env.action_space.sample())
-            if term or trunc:
-                env.reset()
-        wall = time.perf_counter() - t0
+        wall, _ = random_steps(env, n_steps)
     env.close()
     per_step = {label: [s / n_steps * 1e6, calls / n_steps] for label, (s, calls) in counters.items()}
     return wall / n_steps * 1e6, per_step
