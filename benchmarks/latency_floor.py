@@ -246,8 +246,9 @@ def _inverse_mass_factors(p: np.ndarray, dtdp: float) -> np.ndarray:
     return np.array([dtdp / p[L.P_MASS_P], dtdp / p[L.P_MASS_G], dtdp / p[L.P_MASS_E]])
 
 
-def blended_row(model: GearDynamics, torque_nm: float, coast: bool = False) -> np.ndarray:
-    """The TVMS table row at |torque| (linear in ln|T|, clamped, as the kernel), mirrored for the coast flank.
+def blended_row(model: GearDynamics, torque_nm: float) -> np.ndarray:
+    """The drive flank's TVMS table row at |torque| (linear in ln|T|, clamped, as the kernel); the coast
+    flank's stiffness is the same row read at the mirrored phase (``_row_lookup(row, n, -phase)``).
 
     Returned with one extra entry (the first repeated) so that ``row[j + 1]`` is the periodic neighbour.
     """
