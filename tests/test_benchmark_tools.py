@@ -9,7 +9,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is not an installed package
 
-from benchmarks import env_step_profile, rk4_history  # noqa: E402
+from benchmarks import env_step_profile, speed_history  # noqa: E402
 
 
 def test_step_profile_counts_every_part_of_the_default_step() -> None:
@@ -30,5 +30,5 @@ def test_step_profile_counts_every_part_of_the_default_step() -> None:
 
 def test_history_tool_refuses_no_rounds(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
-        rk4_history.main(["HEAD", "--rounds", "0"])
+        speed_history.main(["HEAD", "--rounds", "0"])
     assert "--rounds must be >= 1, got 0" in capsys.readouterr().err

@@ -1,0 +1,135 @@
+"""The core's and the environment's speed commit by commit: which change made them faster or slower.
+
+Run ``python -m benchmarks.speed_history COMMIT [COMMIT ...] [--measure rk4|env] [--rounds 4]`` from a git
+checkout.  Each commit is checked out into a temporary worktree with its own Numba cache and, after a warm-up
+run that compiles it, timed in alternated rounds (A, B, C, A, B, C, ...) so that a load change on the shared
+machine hits every commit alike, through the public API every version has:
+
+* ``rk4`` (default): the headline figure of ``benchmarks/bench_core.py``, ``GearDynamics().integrate`` from
+  the static state, 100 recorded mesh periods, the best of 61 runs, divided by the RK4 steps, in ns per step:
+  teeth in contact at 6000 rpm and 100 N m, impacts at 12000 rpm and 10 N m;
+* ``env``: ``gymnasium.make("ECVTGear-v0")`` at that commit's defaults, 3000 seeded random-action steps after
+  50 warm-up steps, in steps per second, with the RK4 steps per env step (``info["steps_per_period"]`` times
+  the window's periods, 20 where a version does not report them) so that equal work can be told apart from
+  more physics.
+
+Prints the best and the median round of each commit; the worktrees are removed at the end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+#: the cases: label -> (pinion speed rpm, pinion torque N m)
+CASES = {"contact": (6000.0, 100.0), "impacts": (12000.0, 10.0)}
+
+_RK4_TIMING = """
+import json, time
+from ecvt_gym.dynamics import GearDynamics
+m = GearDynamics()
+out = {}
+for label, (speed, torque) in CASES.items():
+    s0 = m.static_state(torque)
+    m.integrate(s0, speed, torque, n_periods=100, n_transient=0)
+    n = m.steps_for_speed(speed) * 100
+    best = float("inf")
+    for _ in range(61):
+        t0 = time.perf_counter()
+        m.integrate(s0, speed, torque, n_periods=100, n_transient=0)
+        best = min(best, time.perf_counter() - t0)
+    out[label] = best / n * 1e9
+print(json.dumps(out))
+"""
+
+_ENV_TIMING = """
+import json, time
+import gymnasium as gym
+import ecvt_gym
+env = gym.make("ECVTGear-v0")
+env.reset(seed=0)
+env.action_space.seed(0)
+for _ in range(50):
+    _, _, term, trunc, _ = env.step(env.action_space.sample())
+    if term or trunc:
+        env.reset()
+rk4 = 0
+t0 = time.perf_counter()
+for _ in range(3000):
+    _, _, term, trunc, info = env.step(env.action_space.sample())
+    if info.get("gear_integrated"):
+        rk4 += info.get("steps_per_period", 0) * info.get("gear_window_periods", 20)
+    if term or trunc:
+        env.reset()
+wall = time.perf_counter() - t0
+print(json.dumps({"steps/s": 3000 / wall, "RK4 steps per env step": rk4 / 3000}))
+"""
+
+#: what each measure prints, and whether more is better
+MEASURES = {"rk4": (CASES, False), "env": (("steps/s", "RK4 steps per env step"), True)}
+
+
+def _time_commit(worktree: Path, cache: Path, workdir: Path, measure: str) -> dict[str, float]:
+    """One timing round of the checkout in ``worktree`` (the measure's figures by name), in a fresh
+    interpreter."""
+    code = f"CASES = {CASES!r}\n{_RK4_TIMING}" if measure == "rk4" else _ENV_TIMING
+    env = {"PYTHONPATH": str(worktree), "NUMBA_CACHE_DIR": str(cache), "PATH": "/usr/bin:/bin"}
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=workdir, env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("commits", nargs="+", help="commits to compare (any git revision)")
+    parser.add_argument("--measure", choices=list(MEASURES), default="rk4", help="what to time (default rk4)")
+    parser.add_argument("--rounds", type=int, default=4, help="alternated timing rounds (default 4)")
+    args = parser.parse_args(argv)
+    if args.rounds < 1:
+        parser.error(f"--rounds must be >= 1, got {args.rounds}")
+    repo = Path(subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True,
+                               check=True).stdout.strip())  # fmt: skip
+    results: dict[str, list[dict[str, float]]] = {c: [] for c in args.commits}
+    with tempfile.TemporaryDirectory(prefix="ecvt_speed_history_") as tmp:
+        root = Path(tmp)
+        trees = {}
+        try:
+            for k, commit in enumerate(args.commits):
+                tree = root / f"tree{k}"
+                subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), commit],
+                               capture_output=True, text=True, check=True)  # fmt: skip
+                trees[commit] = tree
+                print(f"{commit}: compiling", file=sys.stderr, flush=True)
+                _time_commit(tree, root / f"cache{k}", root, args.measure)  # warm-up: the compile
+            for r in range(args.rounds):
+                for k, commit in enumerate(args.commits):
+                    results[commit].append(
+                        _time_commit(trees[commit], root / f"cache{k}", root, args.measure)
+                    )
+                print(f"round {r + 1} of {args.rounds} done", file=sys.stderr, flush=True)
+        finally:
+            for tree in trees.values():
+                subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force", str(tree)],
+                               capture_output=True, text=True, check=False)  # fmt: skip
+    names, more_is_better = MEASURES[args.measure]
+    header = " | ".join(f"{name} best / median" for name in names)
+    print(f"| commit | {header} |")
+    print("|---|" + "---|" * len(names))
+    for commit, rounds in results.items():
+        cells = []
+        for name in names:
+            values = [r[name] for r in rounds]
+            best = max(values) if more_is_better else min(values)
+            cells.append(f"{best:.1f} / {statistics.median(values):.1f}")
+        print(f"| {commit} | {' | '.join(cells)} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
