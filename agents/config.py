@@ -124,13 +124,16 @@ _DEFAULTS: dict[str, Any] = {
 # ----------------------------------------------------------------------------------------------------------
 # hyperparameter files
 # ----------------------------------------------------------------------------------------------------------
+def check_residual_span(span: Any) -> float:
+    """``span`` as a float in (0, :data:`MAX_RESIDUAL_SPAN`], or a ``ValueError`` naming ``residual_span``."""
+    return check_range("residual_span", span, 0.0, MAX_RESIDUAL_SPAN, low_inclusive=False)
+
+
 def residual_span_of(hyperparams: dict[str, Any]) -> float | None:
     """The validated ``residual_span`` of a hyperparameter block (None: the policy commands the ratio itself;
     else its actions correct the efficiency rule's ratio by up to that much, :mod:`.residual`)."""
     span = hyperparams.get("residual_span")
-    if span is None:
-        return None
-    return check_range("residual_span", span, 0.0, MAX_RESIDUAL_SPAN, low_inclusive=False)
+    return None if span is None else check_residual_span(span)
 
 
 def _activation(name: str) -> Any:

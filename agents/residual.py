@@ -24,10 +24,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ecvt_gym._validation import check_range
-
 from .baselines import EfficiencyOptimalPolicy
-from .config import MAX_RESIDUAL_SPAN, residual_span_of
+from .config import MAX_RESIDUAL_SPAN, check_residual_span, residual_span_of
 
 __all__ = ["MAX_RESIDUAL_SPAN", "ResidualRatioActions", "residual_ratio", "residual_span_of"]
 
@@ -55,7 +53,7 @@ class ResidualRatioActions(gym.ActionWrapper):
 
     def __init__(self, env: gym.Env, span: float, n_candidates: int = 41) -> None:
         super().__init__(env)
-        self.span = check_range("residual_span", span, 0.0, MAX_RESIDUAL_SPAN, low_inclusive=False)
+        self.span = check_residual_span(span)
         self.rule = EfficiencyOptimalPolicy(n_candidates=n_candidates, env=env)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
 

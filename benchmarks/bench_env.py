@@ -15,6 +15,7 @@ Run ``python -m benchmarks.bench_env [--quick]``.  Measures:
 from __future__ import annotations
 
 import contextlib
+import functools
 import tempfile
 import time
 from collections.abc import Iterator
@@ -98,42 +99,42 @@ def env_steps_per_second(
     }
 
 
-class _Timer:
-    """Accumulated wall time and call count of the wrapped methods (outermost calls only: a wrapped method
-    called from inside another one of the same timer is not counted twice)."""
-
-    def __init__(self) -> None:
-        self.seconds = 0.0
-        self.calls = 0
-        self.depth = 0
-
-
 @contextlib.contextmanager
-def _timed_methods(targets: list[tuple[type, str, _Timer]]) -> Iterator[None]:
-    """Wrap ``cls.name`` with a wall-clock counter for the duration of the block (restored after)."""
-    saved = []
-    for cls, name, timer in targets:
-        original = getattr(cls, name)
-        saved.append((cls, name, original))
+def counted(parts) -> Iterator[dict[str, list[float]]]:
+    """Wrap every ``(label, owner, attribute)`` of ``parts`` (a method, a module function, a compiled kernel)
+    with a wall-clock counter for the duration of the block (restored after): ``{label: [seconds, calls]}``.
 
-        def wrapped(self, *args, _original=original, _timer=timer, **kwargs):
-            if _timer.depth:
-                return _original(self, *args, **kwargs)
-            _timer.depth += 1
+    Parts may share a label; only the outermost call of a label counts (a wrapped callable called from inside
+    another one of the same label is not counted twice).
+    """
+    counters: dict[str, list[float]] = {label: [0.0, 0] for label, _, _ in parts}
+    depth = dict.fromkeys(counters, 0)
+    saved = []
+    for label, owner, name in parts:
+        original = getattr(owner, name)
+        saved.append((owner, name, original))
+
+        @functools.wraps(original)
+        def wrapped(*args, _original=original, _label=label, **kwargs):
+            if depth[_label]:
+                return _original(*args, **kwargs)
+            depth[_label] += 1
             t0 = time.perf_counter()
             try:
-                return _original(self, *args, **kwargs)
+                return _original(*args, **kwargs)
             finally:
-                _timer.seconds += time.perf_counter() - t0
-                _timer.calls += 1
-                _timer.depth -= 1
+                counters[_label][0] += time.perf_counter() - t0
+                counters[_label][1] += 1
+                depth[_label] -= 1
 
-        setattr(cls, name, wrapped)
+        if hasattr(original, "signatures"):  # a compiled kernel: announce_compile reads its signatures
+            wrapped.signatures = original.signatures
+        setattr(owner, name, wrapped)
     try:
-        yield
+        yield counters
     finally:
-        for cls, name, original in saved:
-            setattr(cls, name, original)
+        for owner, name, original in reversed(saved):
+            setattr(owner, name, original)
 
 
 def ppo_training_profile(n_timesteps: int, vec_env: str = "batched") -> dict[str, float]:
@@ -158,19 +159,18 @@ def ppo_training_profile(n_timesteps: int, vec_env: str = "batched") -> dict[str
     from ecvt_gym_agents.vec_env import BatchedVecEnv
 
     hp = load_hyperparams()
-    timers = {name: _Timer() for name in ("env", "vec_env", "learn", "rollouts", "updates")}
-    targets = [
-        (ECVTGearEnv, "step", timers["env"]),
-        (ECVTGearEnv, "begin_step", timers["env"]),
-        (ECVTGearEnv, "reset", timers["env"]),
-        (DummyVecEnv, "step_wait", timers["vec_env"]),
-        (BatchedVecEnv, "step_wait", timers["vec_env"]),
-        (DummyVecEnv, "reset", timers["vec_env"]),
-        (PPO, "learn", timers["learn"]),
-        (PPO, "collect_rollouts", timers["rollouts"]),
-        (PPO, "train", timers["updates"]),
+    parts = [
+        ("env", ECVTGearEnv, "step"),
+        ("env", ECVTGearEnv, "begin_step"),
+        ("env", ECVTGearEnv, "reset"),
+        ("vec_env", DummyVecEnv, "step_wait"),
+        ("vec_env", BatchedVecEnv, "step_wait"),
+        ("vec_env", DummyVecEnv, "reset"),
+        ("learn", PPO, "learn"),
+        ("rollouts", PPO, "collect_rollouts"),
+        ("updates", PPO, "train"),
     ]
-    with tempfile.TemporaryDirectory(prefix="ecvt_bench_ppo_") as log_dir, _timed_methods(targets):
+    with tempfile.TemporaryDirectory(prefix="ecvt_bench_ppo_") as log_dir, counted(parts) as timers:
         t0 = time.perf_counter()
         train(
             n_timesteps=n_timesteps,
@@ -181,11 +181,11 @@ def ppo_training_profile(n_timesteps: int, vec_env: str = "batched") -> dict[str
             command="benchmark",
         )
         wall = time.perf_counter() - t0
-    out = {f"{name}_s": timer.seconds for name, timer in timers.items()}
+    out = {f"{name}_s": seconds for name, (seconds, _) in timers.items()}
     out.update(
         wall_s=wall,
         fps=n_timesteps / out["learn_s"],
-        env_calls=timers["env"].calls,
+        env_calls=timers["env"][1],
         n_envs=hp["n_envs"],
         n_steps=hp["n_steps"],
         n_epochs=hp["n_epochs"],

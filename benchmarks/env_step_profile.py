@@ -1,20 +1,17 @@
 """Where an ``ECVTGear-v0`` step's time goes: wall time per env step inside each part of the interval.
 
-Run ``python -m benchmarks.env_step_profile [--steps 2500] [--fixed-window]``.  Seeded random actions at the
+Run ``python -m benchmarks.env_step_profile [--steps 2500] [--fixed-window]``. Seeded random actions at the
 default settings (``--fixed-window``: 0.1's fixed 10 + 10 window, ``settle_max_periods=0``), after a warm-up;
-each listed function is wrapped with a wall-clock counter for the measured steps (the wrappers add well under
-a microsecond per call), and the table gives the time per env step inside it and its calls per step.  The
-rows nest (``read_window`` holds the compiled window, its results and the settling chunks): they do not sum.
-It is the map for the compiled interval step (docs/performance.md, open levers), not a target.
+each listed function is wrapped with a wall-clock counter (``bench_env.counted``) for the measured steps (the
+wrappers add well under a microsecond per call), and the table gives the time per env step inside it and its
+calls per step. The rows nest (``read_window`` holds the compiled window, its results and the settling
+chunks): they do not sum. It is the map for the compiled interval step (docs/performance.md, open levers), not
+a target.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import functools
-import time
-from collections.abc import Iterator
 
 import gymnasium
 
@@ -23,7 +20,7 @@ from ecvt_gym.drivetrain import powertrain, variator
 from ecvt_gym.dynamics import jobs, model
 from ecvt_gym.envs import actions, ecvt_gear, gear_window, indicators, interval, reward
 
-from .bench_env import random_steps, seeded_warm_up
+from .bench_env import counted, random_steps, seeded_warm_up
 
 #: (label, owner, attribute): the parts of a step, outermost first; a module attribute is wrapped where its
 #: caller looks it up (the env calls interval.begin_interval through ecvt_gear, and so on)
@@ -49,40 +46,12 @@ PARTS = (
 )
 
 
-@contextlib.contextmanager
-def counted(parts=PARTS) -> Iterator[dict[str, list[float]]]:
-    """Wrap every part with a ``[seconds, calls]`` counter for the duration of the block (restored after)."""
-    counters: dict[str, list[float]] = {label: [0.0, 0] for label, _, _ in parts}
-    saved = []
-    for label, owner, name in parts:
-        original = getattr(owner, name)
-        saved.append((owner, name, original))
-
-        @functools.wraps(original)
-        def wrapped(*args, _original=original, _counter=counters[label], **kwargs):
-            t0 = time.perf_counter()
-            try:
-                return _original(*args, **kwargs)
-            finally:
-                _counter[0] += time.perf_counter() - t0
-                _counter[1] += 1
-
-        if hasattr(original, "signatures"):  # a compiled kernel: announce_compile reads its signatures
-            wrapped.signatures = original.signatures
-        setattr(owner, name, wrapped)
-    try:
-        yield counters
-    finally:
-        for owner, name, original in reversed(saved):
-            setattr(owner, name, original)
-
-
 def profile(n_steps: int, fixed_window: bool = False, seed: int = 0) -> tuple[float, dict[str, list[float]]]:
     """``(us per env step, {label: [us per env step, calls per env step]})`` over ``n_steps`` seeded steps."""
     kwargs = {"settle_max_periods": 0} if fixed_window else {}
     env = gymnasium.make("ECVTGear-v0", **kwargs)
     seeded_warm_up(env, seed, 100)
-    with counted() as counters:
+    with counted(PARTS) as counters:
         wall, _ = random_steps(env, n_steps)
     env.close()
     per_step = {label: [s / n_steps * 1e6, calls / n_steps] for label, (s, calls) in counters.items()}
