@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._compile_notice import announce_compile
-from ._layout import S_X, ST_FINAL_PHASE, ST_FINAL_TIME, STATUS_OK
+from ._layout import S_X, ST_DTE_MAX, ST_DTE_MIN, ST_FINAL_PHASE, ST_FINAL_TIME, STATUS_OK
 from .kernels import integrate_stretch, integrate_stretches
 from .results import MESH_STAT_NAMES, IntegrationError, StretchResult, reduce_stats
 
@@ -46,8 +46,8 @@ class StretchJob:
     phase over the stretch; ``trajectory_every`` (0: no trajectory); ``lyapunov``; ``lyapunov_d0`` the twin
     distance.  Outputs: ``poincare`` (n_record, N_STATE), ``trajectory`` and ``trajectory_time_s``,
     ``stats`` (N_STAT,); ``status`` is None until the job ran, then the kernel's ``STATUS_*`` code.
-    ``failure_hint`` makes the text saying what to change when the integration fails (the
-    :class:`IntegrationError` hint; called only then).
+    ``failure_hint(job)`` makes the text saying what to change when the integration fails (the
+    :class:`IntegrationError` hint, from the job's own inputs; called only then).
     """
 
     state: np.ndarray
@@ -69,7 +69,7 @@ class StretchJob:
     trajectory: np.ndarray
     trajectory_time_s: np.ndarray
     stats: np.ndarray
-    failure_hint: Callable[[], str] = str
+    failure_hint: Callable[[StretchJob], str] = lambda job: ""
     status: int | None = field(default=None)
 
     def kernel_arguments(self) -> tuple:
@@ -107,6 +107,15 @@ class StretchJob:
         """True once the job ran without a failure."""
         return self.status == STATUS_OK
 
+    def section_dte(self) -> tuple[np.ndarray, float]:
+        """``(poincare_dte_m, dte_ptp_m)`` of a job that ran without a failure: the DTE at the Poincare
+        section (a copy) and the DTE peak-to-peak over the recorded steps (m), as :meth:`result` gives them,
+        without the rest of the reduction (what a settling decision reads between chunks)."""
+        if self.status != STATUS_OK:
+            raise RuntimeError("section_dte needs a job that ran without a failure")
+        st = self.stats
+        return self.poincare[:, S_X].copy(), max(float(st[ST_DTE_MAX]) - float(st[ST_DTE_MIN]), 0.0)
+
     def result(self) -> StretchResult:
         """The integrated stretch (runs the job first if needed).
 
@@ -118,7 +127,7 @@ class StretchJob:
                 self.status,
                 float(self.stats[ST_FINAL_PHASE]),
                 float(self.stats[ST_FINAL_TIME]),
-                self.failure_hint(),
+                self.failure_hint(self),
             )
         summary = reduce_stats(self.stats, lyapunov=self.lyapunov)
         with_trajectory = self.trajectory_every > 0

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from functools import partial
 from typing import Any
 
 import numpy as np
@@ -435,7 +434,7 @@ class GearDynamics:
             trajectory=np.empty((n_traj, L.N_STATE)),
             trajectory_time_s=np.empty(n_traj),
             stats=np.empty(L.N_STAT),
-            failure_hint=partial(self._failure_hint, n_steps, speeds, torques),
+            failure_hint=self._failure_hint,
         )
 
     def continue_job(self, job: StretchJob, speed_rpm: float, torque_nm: float) -> StretchJob:
@@ -462,9 +461,6 @@ class GearDynamics:
         job.phase0 = float(job.stats[L.ST_FINAL_PHASE])
         job.time0_s = float(job.stats[L.ST_FINAL_TIME])
         job.n_transient = 0
-        job.failure_hint = partial(
-            self._failure_hint, job.steps_per_period, job.speed_bp_rpm, job.torque_bp_nm
-        )
         job.status = None
         return job
 
@@ -522,8 +518,9 @@ class GearDynamics:
             raise ValueError(f"{name} must be a scalar or 1-D breakpoints, got shape {arr.shape}")
         return np.ascontiguousarray(arr.ravel(), dtype=np.float64)
 
-    def _failure_hint(self, n_steps: int, speeds: np.ndarray, torques: np.ndarray) -> str:
-        """What to change when a stretch with these inputs fails (the :class:`IntegrationError` hint)."""
+    def _failure_hint(self, job: StretchJob) -> str:
+        """What to change when a stretch with this job's inputs fails (the :class:`IntegrationError` hint)."""
+        n_steps, speeds, torques = job.steps_per_period, job.speed_bp_rpm, job.torque_bp_nm
         f_mesh = self.mesh_frequency_hz(float(speeds.min()))
         return (
             f"{n_steps} RK4 steps per mesh period at {speeds.min():g} rpm give "

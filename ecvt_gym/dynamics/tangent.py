@@ -164,7 +164,7 @@ def tangent_map(
         sums,
     )
     if status != STATUS_OK:
-        raise IntegrationError.from_status(status, job.phase0, time_s, job.failure_hint())
+        raise IntegrationError.from_status(status, job.phase0, time_s, job.failure_hint(job))
     return TangentResult(
         final_state=s,
         poincare_states=poincare,

@@ -24,7 +24,7 @@ from ecvt_gym.dynamics import GearDynamics, StretchJob
 from ecvt_gym.dynamics._layout import S_X
 from ecvt_gym.dynamics.model import MAX_SPEED_RPM
 from ecvt_gym.envs import indicators
-from ecvt_gym.envs._window_kernel import ramp_breakpoints
+from ecvt_gym.envs._window_kernel import ramp_breakpoints, worst_subsequence_std
 
 __all__ = [
     "WindowSettings",
@@ -323,30 +323,30 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         return plan.quasi_static
     job = plan.job.run()
     n_periods = settings.n_transient + settings.n_record
+    code = 1
     while True:
         if not job.ok:
             message = str(_error_of(job))
             return quasi_static_window(
                 dynamics, plan.end_torque_nm, plan.end_speed_rpm, 0.0, failure=True, message=message
             )
-        res = job.result()
-        ptp = res.dte_ptp_m
-        lyap = 0.0
-        if settings.lyapunov and math.isfinite(res.lyapunov_per_s):
-            lyap = res.lyapunov_per_s / dynamics.mesh_frequency_hz(plan.end_speed_rpm)
-        pdte = res.poincare_dte_m
-        if settings.classify:
-            code = indicators.motion_code(pdte, ptp, settings.max_period, lyap if settings.lyapunov else None)
-        else:
-            code = 1
-        if (
-            not settings.classify
-            or n_periods + settings.n_record > settings.settle_max_periods
-            or settled(pdte, ptp, code)
-        ):
+        if not settings.classify:
+            break
+        # the settling decision reads the section and the peak-to-peak only: a found period does not
+        # depend on the Lyapunov exponent, which only tells the aperiodic codes apart (below)
+        pdte, ptp = job.section_dte()
+        code = indicators.motion_code(pdte, ptp, settings.max_period, None)
+        if n_periods + settings.n_record > settings.settle_max_periods or settled(pdte, ptp, code):
             break
         job = dynamics.continue_job(job, plan.end_speed_rpm, plan.end_torque_nm).run()
         n_periods += settings.n_record
+    res = job.result()
+    pdte, ptp = res.poincare_dte_m, res.dte_ptp_m
+    lyap = 0.0
+    if settings.lyapunov and math.isfinite(res.lyapunov_per_s):
+        lyap = res.lyapunov_per_s / dynamics.mesh_frequency_hz(plan.end_speed_rpm)
+    if settings.classify and settings.lyapunov and code < 1:
+        code = indicators.motion_code(pdte, ptp, settings.max_period, lyap)
     ac = min(res.dte_rms_m, 0.5 * ptp)
     aper = indicators.aperiodicity(code, settings.max_period) if settings.classify else 0.0
     trace_t = trace_x = None
@@ -394,8 +394,7 @@ def settled(poincare_dte_m: np.ndarray, dte_ptp_m: float, code: int) -> bool:
         return False
     if dte_ptp_m <= indicators.PTP_FLOOR_M:
         return True
-    values = poincare_dte_m.tolist()
-    worst = max(indicators.std_of(values[j::code]) for j in range(code))
+    worst = worst_subsequence_std(np.ascontiguousarray(poincare_dte_m, dtype=np.float64), code)
     return 2.0 * worst < SETTLED_SPREAD * dte_ptp_m
 
 

@@ -26,7 +26,6 @@ import math
 
 import numpy as np
 
-from ecvt_gym.analysis._period_kernel import period_search
 from ecvt_gym.analysis.classify import (
     DEFAULT_K_CHAOS,
     DEFAULT_LYAPUNOV_TOL,
@@ -36,9 +35,9 @@ from ecvt_gym.analysis.classify import (
     MIN_POINTS,
     aperiodic_code,
     classify_motion,
-    return_tolerance,
 )
 from ecvt_gym.analysis.zero_one import ZERO_ONE_MIN_POINTS
+from ecvt_gym.envs._window_kernel import section_period
 
 __all__ = ["PTP_FLOOR_M", "PERIOD_TOL_SHARE", "poincare_spread", "std_of", "motion_code", "aperiodicity"]
 
@@ -72,9 +71,10 @@ def motion_code(
     """Motion code of the recorded Poincare DTE samples (``n >= 1``: nT; -1 QP; -2 chaos; 0 unresolved).
 
     :func:`ecvt_gym.analysis.classify_motion` on the samples with a return tolerance of
-    :data:`PERIOD_TOL_SHARE` of the DTE peak-to-peak, through its parts (tolerance, compiled period search,
-    aperiodic decision) without its input checks, which a window's finite samples do not need; a record
-    long enough for the 0-1 test goes through the classifier itself.  A motion smaller than
+    :data:`PERIOD_TOL_SHARE` of the DTE peak-to-peak, through its parts (tolerance and period search in one
+    compiled call, :func:`ecvt_gym.envs._window_kernel.section_period`; the aperiodic decision) without its
+    input checks, which a window's finite samples do not need; a record long enough for the 0-1 test goes
+    through the classifier itself.  A motion smaller than
     :data:`PTP_FLOOR_M` reads as 1T (nothing moves); fewer than the classifier's minimum number of points
     reads as unresolved.
 
@@ -95,10 +95,9 @@ def motion_code(
                 poincare_dte_m, max_period=max_period, lyapunov=lyapunov_per_period, abs_tol=abs_tol
             ).code
         )
-    points = np.ascontiguousarray(poincare_dte_m, dtype=np.float64).reshape(-1, 1)
-    tol = return_tolerance(points, DEFAULT_REL_TOL, DEFAULT_NOISE_REL_TOL, np.array([abs_tol]), None)
     max_n = min(int(max_period), n_points // DEFAULT_MIN_REPEATS)
-    period, _ = period_search(points, tol, max_n)
+    samples = np.ascontiguousarray(poincare_dte_m, dtype=np.float64)
+    period = section_period(samples, abs_tol, DEFAULT_REL_TOL, DEFAULT_NOISE_REL_TOL, max_n)
     if period:
         return int(period)
     lyap = lyapunov_per_period if lyapunov_per_period is None or math.isfinite(lyapunov_per_period) else None
