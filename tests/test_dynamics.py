@@ -16,6 +16,7 @@ from _runs import integrate_from_static  # tests/ is on sys.path
 from scipy.integrate import solve_ivp
 
 from ecvt_gym.dynamics import N_STATE, DynamicParameters, GearDynamics, IntegrationError
+from ecvt_gym.dynamics._layout import S_X
 from ecvt_gym.dynamics.model import MIN_STEPS_PER_MESH_PERIOD, STEPS_PER_FASTEST_MODE
 
 R_BP = 23.8632e-3
@@ -332,6 +333,19 @@ def test_continued_job_integrates_what_a_new_job_from_its_end_would(tvms_model: 
         np.testing.assert_array_equal(getattr(again, name), getattr(fresh, name), err_msg=name)
     assert (again.dte_rms_m, again.lyapunov_per_s) == (fresh.dte_rms_m, fresh.lyapunov_per_s)
     assert again.final_phase == pytest.approx(end_phase + 8.0, abs=1e-9)
+
+
+def test_section_dte_reads_what_the_result_gives(tvms_model: GearDynamics) -> None:
+    # impacts at 12000 rpm and 10 N m: the DTE range is the motion's, the section varies
+    job = tvms_model.job(tvms_model.static_state(10.0), 12000.0, 10.0, n_periods=12, n_transient=20)
+    with pytest.raises(RuntimeError, match="ran without a failure"):
+        job.section_dte()
+    section, ptp = job.run().section_dte()
+    res = job.result()
+    np.testing.assert_array_equal(section, res.poincare_states[:, S_X])
+    assert ptp == res.dte_max_m - res.dte_min_m > 0.0
+    section[:] = 0.0  # a copy: the job's own record is untouched
+    assert np.all(job.result().poincare_dte_m == res.poincare_dte_m)
 
 
 def test_only_a_job_that_ran_can_be_continued(tvms_model: GearDynamics) -> None:

@@ -129,6 +129,12 @@ def test_settled_needs_every_sub_orbit_to_stop_drifting() -> None:
     assert settled(two, ptp, 2) and not settled(two, ptp, 1)
     assert not settled(np.full(10, 3e-6), ptp, -2)  # chaos is never settled
     assert 0.0 < SETTLED_SPREAD < 0.05
+    # the threshold on the worst sub-orbit's population std: 2 std just below / above 1 % of ptp
+    for share, expected in ((0.99, True), (1.01, False)):
+        half = 0.5 * share * SETTLED_SPREAD * ptp  # +-half around the mean: population std = half
+        orbit = np.ravel(np.column_stack((np.tile([4e-6 - half, 4e-6 + half], 3), np.full(6, 1e-6))))
+        assert np.std(orbit[0::2]) == pytest.approx(half, rel=1e-9)
+        assert settled(orbit, ptp, 2) is expected
 
 
 def test_settling_integrates_more_periods_only_while_unsettled() -> None:
