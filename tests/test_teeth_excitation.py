@@ -204,3 +204,37 @@ def test_env_info_reports_the_mesh_deflection_and_dynamic_factor():
         if terminated or truncated:
             break
     assert seen
+
+
+def test_chained_env_windows_meet_the_next_tooth_pair():
+    """With run-out the excitation spans z_1 mesh cycles: two gear windows chained through the carried state
+    and phase integrate what one stretch of both windows' periods does (the second window starts on the tooth
+    pair the first ended on, not on tooth 0)."""
+    from ecvt_gym.envs.gear_window import WindowSettings, excitation_span, prepare_window, read_window
+
+    z1 = GEAR.teeth_pinion
+    micro = g.MeshMicroGeometry(pinion=g.GearMicroGeometry(runout_eccentricity_um=5.0))
+    model = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, micro, n_torque=8))
+    assert excitation_span(model) == z1 and excitation_span(GearDynamics(GEAR)) == 1.0
+    settings = WindowSettings(n_transient=7, n_record=8, classify=False, settle_max_periods=0)
+    speed, torque = np.full(2, 3000.0), np.full(2, 80.0)
+
+    def next_window(previous):
+        return read_window(model, settings, prepare_window(model, settings, previous, speed, torque, False))
+
+    first = next_window(_static(model))
+    second = next_window(first)
+    assert 1.0 < first.phase < z1  # the tooth index carried (15 periods into a z1-cycle pattern)
+    whole = model.integrate(
+        model.static_state(80.0), 3000.0, 80.0, n_periods=8, n_transient=22,
+        steps_per_period=settings.steps_for(model, 3000.0),
+    )  # fmt: skip
+    np.testing.assert_allclose(second.state, whole.final_state, rtol=1e-7, atol=1e-13)
+    assert second.phase == pytest.approx(whole.final_phase % z1, abs=1e-9)
+
+
+def _static(model):
+    """A quasi-static window at phase 0: what a window chain starts from (the static state is taken there)."""
+    from ecvt_gym.envs.gear_window import quasi_static_window
+
+    return quasi_static_window(model, 80.0, 0.0, 0.0)

@@ -37,6 +37,7 @@ __all__ = [
     "SETTLED_SPREAD",
     "settled",
     "loaded_te_floor",
+    "excitation_span",
 ]
 
 #: Fewest RK4 steps per mesh period the environment uses (the step count follows the fastest mode otherwise).
@@ -125,7 +126,8 @@ class WindowSettings:
 class GearWindow:
     """What one gear window gave: the indicators, the carried state, and the trace for the dashboard.
 
-    DTE statistics in m over the recorded periods (or over the quasi-static mesh cycle);
+    ``phase`` is the mesh phase at the window's end (cycles, modulo :func:`excitation_span`: its integer part
+    is the tooth index); DTE statistics in m over the recorded periods (or over the quasi-static mesh cycle);
     ``contact_deflection_mean_m`` the flanks' mean elastic approach along the tooth normal (the mesh's own
     deflection, no backlash datum, signed: < 0 on the coast flank); ``dynamic_factor`` the peak over the
     static mesh force (1 in a quasi-static window; 0 where the static force is 0 and the factor undefined: a
@@ -357,7 +359,7 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         integrated=True,
         failure=False,
         state=res.final_state,
-        phase=res.final_phase % 1.0,
+        phase=res.final_phase % excitation_span(dynamics),
         dte_mean_m=res.dte_mean_m,
         dte_ac_rms_m=ac,
         dte_ptp_m=ptp,
@@ -376,6 +378,13 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         trace_time_s=trace_t,
         trace_dte_m=trace_x,
     )
+
+
+def excitation_span(dynamics: GearDynamics) -> float:
+    """Mesh cycles after which the excitation repeats (1 for the sinusoid and for identical teeth; ``z_1``,
+    ``z_2`` or the hunting period with tooth errors): the carried phase is taken modulo this span, so that
+    the next window meets the tooth pair that follows (the phase's integer part is the tooth index)."""
+    return float(max(dynamics.excitation.n_cycles, 1))
 
 
 #: A recorded Poincare sequence counts as settled on its period when every sub-sequence of that period spreads
