@@ -238,3 +238,24 @@ def _static(model):
     from ecvt_gym.envs.gear_window import quasi_static_window
 
     return quasi_static_window(model, 80.0, 0.0, 0.0)
+
+
+def test_quasi_static_window_and_floor_hold_the_runout():
+    """Below the minimum mesh speed the window is the loaded TE: with run-out over the whole revolution, so
+    that it matches a slow dynamic run (300 rpm, far below every mode), and so does the loaded-TE floor the
+    NVH cost subtracts (one mesh cycle of tooth 0 alone gives a fifth of it)."""
+    from ecvt_gym.envs.gear_window import loaded_te_floor, quasi_static_phases, quasi_static_window
+
+    z1 = GEAR.teeth_pinion
+    micro = g.MeshMicroGeometry(pinion=g.GearMicroGeometry(runout_eccentricity_um=5.0))
+    model = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, micro, n_torque=8))
+    slow = model.integrate(model.static_state(80.0), 300.0, 80.0, n_periods=2 * z1, n_transient=z1)
+    window = quasi_static_window(model, 80.0, 300.0, 0.0)
+    assert window.dte_ac_rms_m == pytest.approx(slow.dte_rms_m, rel=0.01)
+    assert window.dte_ptp_m == pytest.approx(slow.dte_ptp_m, rel=0.02)
+    torques, ac_rms = loaded_te_floor(model)
+    assert np.interp(80.0, torques, ac_rms) == pytest.approx(slow.dte_rms_m, rel=0.01)
+    one_cycle = model.quasi_static_dte_m(80.0, np.arange(16) / 16).std()
+    assert one_cycle < 0.3 * slow.dte_rms_m
+    assert quasi_static_phases(model).size == 16 * z1
+    np.testing.assert_array_equal(quasi_static_phases(GearDynamics(GEAR)), np.arange(16) / 16)

@@ -5,7 +5,7 @@ A 1 s control interval holds thousands of mesh periods; the environment integrat
 speed and torque ramp from the previous interval's end to this interval's end, then ``n_record`` recorded
 periods at the end point.  The recorded periods stand for the interval (quasi-steady assumption,
 ``docs/environment.md``).  Below ``min_mesh_speed_rpm`` the mesh is quasi-static: the window is the loaded
-static transmission error over a mesh cycle (:func:`quasi_static_window`).
+static transmission error over the excitation's span (:func:`quasi_static_window`).
 
 The window is prepared as a :class:`ecvt_gym.dynamics.StretchJob` by :func:`prepare_window` (through the
 one front door, :meth:`GearDynamics.job`), run (alone or batched with other environments' windows), and
@@ -38,14 +38,18 @@ __all__ = [
     "settled",
     "loaded_te_floor",
     "excitation_span",
+    "quasi_static_phases",
+    "MAX_QUASI_STATIC_PHASES",
 ]
 
 #: Fewest RK4 steps per mesh period the environment uses (the step count follows the fastest mode otherwise).
 MIN_STEPS_PER_PERIOD = 16
 
-#: Mesh phases at which the quasi-static (low-speed) transmission error is evaluated.
+#: Mesh phases per mesh cycle at which the quasi-static (low-speed) transmission error is evaluated, over the
+#: excitation's span (:func:`quasi_static_phases`).
 N_QUASI_STATIC_PHASES = 16
-_QS_PHASES = np.arange(N_QUASI_STATIC_PHASES) / N_QUASI_STATIC_PHASES
+#: At most this many phases over a long span (the hunting period of two gears with errors).
+MAX_QUASI_STATIC_PHASES = 1024
 
 
 @dataclass(frozen=True)
@@ -171,7 +175,7 @@ def quasi_static_window(
 
     While the pinion turns (``speed_rpm > 0``) under load (``torque_nm != 0``), the DTE is the static
     deflection under ``torque_nm`` with the mesh stiffness and the STE at each of
-    :data:`N_QUASI_STATIC_PHASES` phases of a mesh cycle (the loaded transmission error, which the slowly
+    :func:`quasi_static_phases` (the loaded transmission error, which the slowly
     turning pair traces at mesh frequency); its mean, rms about the mean and range are the window's
     statistics.  At standstill or without load nothing fluctuates.  No chaos in either case (motion "1T").
     The torque is clipped into the model's range here only for a failure window (the episode ends with it).
@@ -182,7 +186,7 @@ def quasi_static_window(
     # the static mesh force over the phase-mean stiffness: the flanks' approach (0 without load)
     deflection = dynamics.static_contact_deflection_m(torque_nm)
     if speed_rpm > 0.0 and torque_nm != 0.0:
-        xs = dynamics.quasi_static_dte_m(torque_nm, _QS_PHASES).tolist()
+        xs = dynamics.quasi_static_dte_m(torque_nm, quasi_static_phases(dynamics)).tolist()
         mean = math.fsum(xs) / len(xs)
         ac = math.sqrt(math.fsum((x - mean) ** 2 for x in xs) / len(xs))
         lo, hi = min(xs), max(xs)
@@ -219,12 +223,13 @@ def loaded_te_floor(dynamics: GearDynamics) -> tuple[np.ndarray, np.ndarray]:
     signed pinion torque, on a grid of 49 torques (interpolate with ``np.interp``).
 
     The loaded TE is what a slowly turning pair traces under a torque (static deflection with the TVMS and the
-    STE over a mesh cycle, :data:`N_QUASI_STATIC_PHASES` phases): the part of the DTE no ratio schedule can
+    STE over the excitation's span, :func:`quasi_static_phases`): the part of the DTE no ratio schedule can
     avoid at that torque.  The NVH cost is charged on the dynamic DTE above it.
     """
     torques = _FLOOR_TORQUE_SHARES * dynamics.max_torque_nm
+    phases = quasi_static_phases(dynamics)
     ac = np.array(
-        [float(dynamics.quasi_static_dte_m(float(t), _QS_PHASES).std()) if t != 0.0 else 0.0 for t in torques]
+        [float(dynamics.quasi_static_dte_m(float(t), phases).std()) if t != 0.0 else 0.0 for t in torques]
     )
     return torques, ac
 
@@ -385,6 +390,16 @@ def excitation_span(dynamics: GearDynamics) -> float:
     ``z_2`` or the hunting period with tooth errors): the carried phase is taken modulo this span, so that
     the next window meets the tooth pair that follows (the phase's integer part is the tooth index)."""
     return float(max(dynamics.excitation.n_cycles, 1))
+
+
+def quasi_static_phases(dynamics: GearDynamics) -> np.ndarray:
+    """The mesh phases (cycles) of the quasi-static transmission error: :data:`N_QUASI_STATIC_PHASES` per mesh
+    cycle over the whole :func:`excitation_span` (every tooth pair's cycle: with run-out the loaded TE holds
+    the once-per-revolution order), spread uniformly over it and at most :data:`MAX_QUASI_STATIC_PHASES`
+    (then each falls at another point of its mesh cycle)."""
+    span = excitation_span(dynamics)
+    n = int(min(N_QUASI_STATIC_PHASES * span, MAX_QUASI_STATIC_PHASES))
+    return np.arange(n) * (span / n)
 
 
 #: A recorded Poincare sequence counts as settled on its period when every sub-sequence of that period spreads
