@@ -259,3 +259,24 @@ def test_quasi_static_window_and_floor_hold_the_runout():
     assert one_cycle < 0.3 * slow.dte_rms_m
     assert quasi_static_phases(model).size == 16 * z1
     np.testing.assert_array_equal(quasi_static_phases(GearDynamics(GEAR)), np.arange(16) / 16)
+
+
+def test_runout_locked_motion_reads_as_settled_1t():
+    """A motion locked to the run-out moves its once-per-mesh-period section point from tooth to tooth (the
+    forcing repeats once a revolution, longer than the record): the indicators read the section relative to
+    the loaded static TE of each tooth pair, so a steady window is 1T, settles within a chunk, with no spread."""
+    from ecvt_gym.envs import indicators
+    from ecvt_gym.envs.gear_window import WindowSettings, prepare_window, quasi_static_window, read_window
+
+    micro = g.MeshMicroGeometry(pinion=g.GearMicroGeometry(runout_eccentricity_um=5.0))
+    model = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, micro, n_torque=8))
+    settings = WindowSettings()  # the env's defaults: classify, settle up to 100 periods
+    start = quasi_static_window(model, 80.0, 0.0, 0.0)
+    for rpm in (3000.0, 9000.0):
+        speed, torque = np.full(2, rpm), np.full(2, 80.0)
+        window = read_window(model, settings, prepare_window(model, settings, start, speed, torque, False))
+        raw_spread = indicators.poincare_spread(window.poincare_dte_m, window.dte_ptp_m)
+        assert raw_spread > 0.1  # the raw section follows the run-out
+        assert window.motion_code == 1 and window.aperiodic == 0.0
+        assert window.poincare_spread < 0.01
+        assert window.n_periods <= 30  # from the static state, within one settling chunk (not the 100 cap)

@@ -116,6 +116,13 @@ class StretchJob:
         st = self.stats
         return self.poincare[:, S_X].copy(), max(float(st[ST_DTE_MAX]) - float(st[ST_DTE_MIN]), 0.0)
 
+    @property
+    def final_phase(self) -> float:
+        """Mesh phase at the end of a job that ran (mesh cycles; where it failed, for a failure)."""
+        if self.status is None:
+            raise RuntimeError("final_phase needs a job that ran")
+        return float(self.stats[ST_FINAL_PHASE])
+
     def result(self) -> StretchResult:
         """The integrated stretch (runs the job first if needed).
 

@@ -39,6 +39,7 @@ __all__ = [
     "loaded_te_floor",
     "excitation_span",
     "quasi_static_phases",
+    "forced_section_m",
     "MAX_QUASI_STATIC_PHASES",
 ]
 
@@ -342,18 +343,20 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         # the settling decision reads the section and the peak-to-peak only: a found period does not
         # depend on the Lyapunov exponent, which only tells the aperiodic codes apart (below)
         pdte, ptp = job.section_dte()
-        code = indicators.motion_code(pdte, ptp, settings.max_period, None)
-        if n_periods + settings.n_record > settings.settle_max_periods or settled(pdte, ptp, code):
+        section = forced_section_m(dynamics, pdte, job.final_phase, plan.end_torque_nm)
+        code = indicators.motion_code(section, ptp, settings.max_period, None)
+        if n_periods + settings.n_record > settings.settle_max_periods or settled(section, ptp, code):
             break
         job = dynamics.continue_job(job, plan.end_speed_rpm, plan.end_torque_nm).run()
         n_periods += settings.n_record
     res = job.result()
     pdte, ptp = res.poincare_dte_m, res.dte_ptp_m
+    section = forced_section_m(dynamics, pdte, res.final_phase, plan.end_torque_nm)
     lyap = 0.0
     if settings.lyapunov and math.isfinite(res.lyapunov_per_s):
         lyap = res.lyapunov_per_s / dynamics.mesh_frequency_hz(plan.end_speed_rpm)
     if settings.classify and settings.lyapunov and code < 1:
-        code = indicators.motion_code(pdte, ptp, settings.max_period, lyap)
+        code = indicators.motion_code(section, ptp, settings.max_period, lyap)
     ac = min(res.dte_rms_m, 0.5 * ptp)
     aper = indicators.aperiodicity(code, settings.max_period) if settings.classify else 0.0
     trace_t = trace_x = None
@@ -370,7 +373,7 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         dte_ptp_m=ptp,
         dte_min_m=res.dte_min_m,
         dte_max_m=res.dte_max_m,
-        poincare_spread=indicators.poincare_spread(pdte, ptp),
+        poincare_spread=indicators.poincare_spread(section, ptp),
         motion_code=code,
         aperiodic=aper,
         contact_loss_share=res.contact_loss_share,
@@ -400,6 +403,26 @@ def quasi_static_phases(dynamics: GearDynamics) -> np.ndarray:
     span = excitation_span(dynamics)
     n = int(min(N_QUASI_STATIC_PHASES * span, MAX_QUASI_STATIC_PHASES))
     return np.arange(n) * (span / n)
+
+
+def forced_section_m(
+    dynamics: GearDynamics, section_dte_m: np.ndarray, final_phase: float, torque_nm: float
+) -> np.ndarray:
+    """The Poincare DTE samples the motion indicators read: relative to the loaded static TE of each
+    sample's tooth pair when the excitation spans several mesh cycles (m).
+
+    The section is taken once per mesh period; with tooth errors the forcing repeats only after
+    :func:`excitation_span` periods (a revolution with run-out), longer than a window's record, and a motion
+    locked to it moves its section point from tooth pair to tooth pair.  Removing the quasi-static pattern
+    (the static DTE at each sample's phase, ``final_phase - k``, under the end torque) leaves what the
+    classifier, the settling test and the Poincare spread should see: constant for a locked 1T motion (the
+    run-out modulates at a small fraction of the mesh frequency, far below the modes), scattered when the
+    motion is not periodic.  With identical teeth (span 1) the samples are returned as they are.
+    """
+    if excitation_span(dynamics) == 1.0:
+        return section_dte_m
+    phases = final_phase - np.arange(section_dte_m.size - 1, -1, -1.0)
+    return section_dte_m - dynamics.quasi_static_dte_m(torque_nm, phases)
 
 
 #: A recorded Poincare sequence counts as settled on its period when every sub-sequence of that period spreads
