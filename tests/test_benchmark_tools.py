@@ -9,7 +9,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is not an installed package
 
-from benchmarks import env_step_profile, speed_history  # noqa: E402
+from benchmarks import env_step_profile, speed_history, tooth_error_indicators  # noqa: E402
 
 
 def test_step_profile_counts_every_part_of_the_default_step() -> None:
@@ -32,3 +32,14 @@ def test_history_tool_refuses_no_rounds(capsys: pytest.CaptureFixture[str]) -> N
     with pytest.raises(SystemExit):
         speed_history.main(["HEAD", "--rounds", "0"])
     assert "--rounds must be >= 1, got 0" in capsys.readouterr().err
+
+
+def test_tooth_error_tool_reads_the_env_and_the_raw_section() -> None:
+    # with run-out the env's indicators read the locked motion as 1T where the raw section is unresolved
+    from ecvt_gym import gear as g
+
+    micro = tooth_error_indicators.variants(g.HelicalGearPair().teeth_pinion)["run-out 5 um"]
+    r = tooth_error_indicators.read(micro, steps=60, seed=1)
+    assert r["windows"] > 10
+    assert r["1T"] >= 0.9 and r["raw unresolved"] >= 0.9
+    assert r["spread"] < 0.05 < r["raw spread"]

@@ -264,7 +264,7 @@ def test_quasi_static_window_and_floor_hold_the_runout():
 def test_runout_locked_motion_reads_as_settled_1t():
     """A motion locked to the run-out moves its once-per-mesh-period section point from tooth to tooth (the
     forcing repeats once a revolution, longer than the record): the indicators read the section relative to
-    the loaded static TE of each tooth pair, so a steady window is 1T, settles within a chunk, with no spread."""
+    the loaded static TE of each tooth pair, so a steady window is 1T, settles within a chunk, no spread."""
     from ecvt_gym.envs import indicators
     from ecvt_gym.envs.gear_window import WindowSettings, prepare_window, quasi_static_window, read_window
 
