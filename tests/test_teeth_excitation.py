@@ -210,12 +210,12 @@ def test_chained_env_windows_meet_the_next_tooth_pair():
     """With run-out the excitation spans z_1 mesh cycles: two gear windows chained through the carried state
     and phase integrate what one stretch of both windows' periods does (the second window starts on the tooth
     pair the first ended on, not on tooth 0)."""
-    from ecvt_gym.envs.gear_window import WindowSettings, excitation_span, prepare_window, read_window
+    from ecvt_gym.envs.gear_window import WindowSettings, prepare_window, read_window
 
     z1 = GEAR.teeth_pinion
     micro = g.MeshMicroGeometry(pinion=g.GearMicroGeometry(runout_eccentricity_um=5.0))
     model = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, micro, n_torque=8))
-    assert excitation_span(model) == z1 and excitation_span(GearDynamics(GEAR)) == 1.0
+    assert model.excitation_span == z1 and GearDynamics(GEAR).excitation_span == 1
     settings = WindowSettings(n_transient=7, n_record=8, classify=False, settle_max_periods=0)
     speed, torque = np.full(2, 3000.0), np.full(2, 80.0)
 
@@ -280,3 +280,22 @@ def test_runout_locked_motion_reads_as_settled_1t():
         assert window.motion_code == 1 and window.aperiodic == 0.0
         assert window.poincare_spread < 0.01
         assert window.n_periods <= 30  # from the static state, within one settling chunk (not the 100 cap)
+
+
+def test_periodic_orbits_with_runout_span_a_revolution():
+    """With run-out the forcing's period is z_1 mesh periods: a one-period orbit is refused by name, and the
+    revolution orbit found by shooting returns onto itself under an independent integration, stable."""
+    from ecvt_gym.analysis import find_periodic_orbit
+
+    micro = g.MeshMicroGeometry(pinion=g.GearMicroGeometry(runout_eccentricity_um=5.0))
+    model = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, micro, n_torque=8))
+    z1 = model.excitation_span
+    with pytest.raises(ValueError, match=f"period must be a multiple of {z1} mesh periods"):
+        find_periodic_orbit(model, 3000.0, 80.0, period=1)
+    orbit = find_periodic_orbit(model, 3000.0, 80.0, period=z1)
+    back = model.integrate(
+        orbit.state, 3000.0, 80.0, n_periods=z1, n_transient=0, phase0=orbit.phase0,
+        steps_per_period=orbit.steps_per_period,
+    )  # fmt: skip
+    np.testing.assert_allclose(back.final_state, orbit.state, rtol=1e-6, atol=1e-12)
+    assert orbit.stable

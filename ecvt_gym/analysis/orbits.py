@@ -266,7 +266,8 @@ def find_periodic_orbit(
 
     :param model: the :class:`GearDynamics` (or ``SingleDofBacklash(...).model``).
     :param speed_rpm: constant pinion speed (rpm); ``torque_nm``: constant pinion torque (N m).
-    :param period: n >= 1 mesh periods per orbit (1, 2, 4, ...).
+    :param period: n >= 1 mesh periods per orbit (1, 2, 4, ...); with tooth errors a multiple of
+        ``model.excitation_span`` (the forcing's period in mesh periods).
     :param initial_state: (N_STATE,) first guess at the section (None: the static state).
     :param n_transient: mesh periods integrated from the guess before Newton starts (None: 0 with an
         ``initial_state``, 200 from the static state): lands near a stable orbit.
@@ -278,6 +279,12 @@ def find_periodic_orbit(
     :raises ShootingError: no convergence; ``IntegrationError`` when the map itself fails.
     """
     n = check_int_range("period", period, 1, 4096)
+    span = model.excitation_span
+    if n % span:
+        raise ValueError(
+            f"period must be a multiple of {span} mesh periods with this model's tooth errors (its "
+            f"excitation repeats once per {span} mesh cycles, so P^n over fewer is no return map), got {n}"
+        )
     tol = check_positive("tolerance", tolerance)
     iters = check_int_range("max_iterations", max_iterations, 1, 1000)
     if jacobian not in JACOBIANS:

@@ -205,6 +205,14 @@ class GearDynamics:
         eig = np.linalg.eigvalsh(scaled)
         return np.sqrt(np.clip(eig, 0.0, None)) / (2.0 * math.pi)
 
+    @property
+    def excitation_span(self) -> int:
+        """Mesh cycles after which the mesh excitation repeats: 1 for the sinusoid and for identical teeth;
+        ``z_1``, ``z_2`` or the hunting period ``lcm(z_1, z_2)`` with tooth errors (run-out, pitch
+        deviations), where the mesh phase's integer part is the tooth index.  The forcing's period is this
+        many mesh periods: a periodic orbit spans a multiple of it."""
+        return max(int(self.excitation.n_cycles), 1)
+
     def mesh_frequency_hz(self, speed_rpm: float) -> float:
         """Mesh frequency z_p n_p / 60 (Hz) at pinion speed ``speed_rpm``."""
         return self.pinion_teeth * float(speed_rpm) / 60.0

@@ -37,7 +37,6 @@ __all__ = [
     "SETTLED_SPREAD",
     "settled",
     "loaded_te_floor",
-    "excitation_span",
     "quasi_static_phases",
     "forced_section_m",
     "MAX_QUASI_STATIC_PHASES",
@@ -131,13 +130,13 @@ class WindowSettings:
 class GearWindow:
     """What one gear window gave: the indicators, the carried state, and the trace for the dashboard.
 
-    ``phase`` is the mesh phase at the window's end (cycles, modulo :func:`excitation_span`: its integer part
-    is the tooth index); DTE statistics in m over the recorded periods (or over the quasi-static mesh cycle);
-    ``contact_deflection_mean_m`` the flanks' mean elastic approach along the tooth normal (the mesh's own
-    deflection, no backlash datum, signed: < 0 on the coast flank); ``dynamic_factor`` the peak over the
-    static mesh force (1 in a quasi-static window; 0 where the static force is 0 and the factor undefined: a
-    finite number for the info dict); ``lyapunov_per_period`` is 0 when not
-    computed; ``trace_*`` only when a trace was asked for.
+    ``phase`` is the mesh phase at the window's end (cycles, modulo ``GearDynamics.excitation_span``: its
+    integer part is the tooth index); DTE statistics in m over the recorded periods (or over the quasi-static
+    mesh cycle); ``contact_deflection_mean_m`` the flanks' mean elastic approach along the tooth normal (the
+    mesh's own deflection, no backlash datum, signed: < 0 on the coast flank); ``dynamic_factor`` the peak
+    over the static mesh force (1 in a quasi-static window; 0 where the static force is 0 and the factor
+    undefined: a finite number for the info dict); ``lyapunov_per_period`` is 0 when not computed; ``trace_*``
+    only when a trace was asked for.
     """
 
     integrated: bool
@@ -367,7 +366,7 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         integrated=True,
         failure=False,
         state=res.final_state,
-        phase=res.final_phase % excitation_span(dynamics),
+        phase=res.final_phase % dynamics.excitation_span,
         dte_mean_m=res.dte_mean_m,
         dte_ac_rms_m=ac,
         dte_ptp_m=ptp,
@@ -388,19 +387,12 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
     )
 
 
-def excitation_span(dynamics: GearDynamics) -> float:
-    """Mesh cycles after which the excitation repeats (1 for the sinusoid and for identical teeth; ``z_1``,
-    ``z_2`` or the hunting period with tooth errors): the carried phase is taken modulo this span, so that
-    the next window meets the tooth pair that follows (the phase's integer part is the tooth index)."""
-    return float(max(dynamics.excitation.n_cycles, 1))
-
-
 def quasi_static_phases(dynamics: GearDynamics) -> np.ndarray:
     """The mesh phases (cycles) of the quasi-static transmission error: :data:`N_QUASI_STATIC_PHASES` per mesh
-    cycle over the whole :func:`excitation_span` (every tooth pair's cycle: with run-out the loaded TE holds
-    the once-per-revolution order), spread uniformly over it and at most :data:`MAX_QUASI_STATIC_PHASES`
+    cycle over the model's whole ``excitation_span`` (every tooth pair's cycle: with run-out the loaded TE
+    holds the once-per-revolution order), spread uniformly over it and at most :data:`MAX_QUASI_STATIC_PHASES`
     (then each falls at another point of its mesh cycle)."""
-    span = excitation_span(dynamics)
+    span = dynamics.excitation_span
     n = int(min(N_QUASI_STATIC_PHASES * span, MAX_QUASI_STATIC_PHASES))
     return np.arange(n) * (span / n)
 
@@ -412,14 +404,14 @@ def forced_section_m(
     sample's tooth pair when the excitation spans several mesh cycles (m).
 
     The section is taken once per mesh period; with tooth errors the forcing repeats only after
-    :func:`excitation_span` periods (a revolution with run-out), longer than a window's record, and a motion
-    locked to it moves its section point from tooth pair to tooth pair.  Removing the quasi-static pattern
-    (the static DTE at each sample's phase, ``final_phase - k``, under the end torque) leaves what the
+    ``dynamics.excitation_span`` periods (a revolution with run-out), longer than a window's record, and a
+    motion locked to it moves its section point from tooth pair to tooth pair.  Removing the quasi-static
+    pattern (the static DTE at each sample's phase, ``final_phase - k``, under the end torque) leaves what the
     classifier, the settling test and the Poincare spread should see: constant for a locked 1T motion (the
     run-out modulates at a small fraction of the mesh frequency, far below the modes), scattered when the
     motion is not periodic.  With identical teeth (span 1) the samples are returned as they are.
     """
-    if excitation_span(dynamics) == 1.0:
+    if dynamics.excitation_span == 1:
         return section_dte_m
     phases = final_phase - np.arange(section_dte_m.size - 1, -1, -1.0)
     return section_dte_m - dynamics.quasi_static_dte_m(torque_nm, phases)
