@@ -114,7 +114,7 @@ class StretchJob:
         if self.status != STATUS_OK:
             raise RuntimeError("section_dte needs a job that ran without a failure")
         st = self.stats
-        return self.poincare[:, S_X].copy(), max(float(st[ST_DTE_MAX]) - float(st[ST_DTE_MIN]), 0.0)
+        return self.poincare[:, S_X].copy(), max(st.item(ST_DTE_MAX) - st.item(ST_DTE_MIN), 0.0)
 
     @property
     def final_phase(self) -> float:

@@ -184,7 +184,8 @@ def end_interval(model: IntervalModel, plan: IntervalPlan) -> IntervalOutcome:
     gear = read_window(model.dynamics, model.window, plan.window)
     dt = plan.dt_s
     e = plan.ramp.energy_j()
-    limited, overspeeding, deficit_nm = plan.ramp.rows[:, _FLAG_AND_DEFICIT_COLUMNS].T.tolist()
+    rows = plan.ramp.rows
+    limited, overspeeding, deficit_nm = (rows[:, column].tolist() for column in _FLAG_AND_DEFICIT_COLUMNS)
     torque_limited, overspeed = max(limited) > 0.5, max(overspeeding) > 0.5
     # the vehicle deceleration the traction deficit causes at each breakpoint, from the previous end point on
     vehicle = model.drivetrain.vehicle
