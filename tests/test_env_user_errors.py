@@ -126,3 +126,19 @@ def test_every_lazy_export_is_the_object_not_a_module_of_the_same_name() -> None
             importlib.import_module(f"{package.__name__}.{info.name}")
         for name in package._LAZY:
             assert not isinstance(getattr(package, name), types.ModuleType), f"{package.__name__}.{name}"
+
+
+def test_errors_on_both_gears_are_refused_with_the_span_and_what_to_do() -> None:
+    # run-out on pinion and gear: the hunting period lcm(z1, z2) is too long for the env's contact tables,
+    # refused in one line naming micro_geometry, the span and the way out (not LoadedContact's own keywords)
+    import math
+
+    from ecvt_gym.gear import GearMicroGeometry, HelicalGearPair, MeshMicroGeometry
+
+    pair = HelicalGearPair()
+    runout = GearMicroGeometry(runout_eccentricity_um=5.0)
+    both = MeshMicroGeometry(pinion=runout, gear=runout)
+    span = math.lcm(pair.teeth_pinion, pair.teeth_gear)
+    with pytest.raises(ValueError, match=rf"^micro_geometry: .*{span} mesh cycles.*on one gear") as err:
+        ECVTGearEnv(micro_geometry=both)
+    assert "\n" not in str(err.value)

@@ -187,6 +187,11 @@ def build_drivetrain(vehicle: Any, motor: Any, variator: Any, driveline: Any) ->
     )
 
 
+#: the loaded-contact tables' resolution in the environment (LoadedContact's defaults)
+_CONTACT_PHASES = 256
+_CONTACT_TORQUES = 32
+
+
 def build_dynamics(
     gear: Any,
     dynamics: Any,
@@ -228,6 +233,7 @@ def build_dynamics(
         stiffness = check_range("mesh_stiffness", mesh_stiffness, 1e5, 1e12, "N/m")
     if excitation == "teeth":
         from ecvt_gym.gear import LoadedContact, MeshMicroGeometry, ev_micro_geometry
+        from ecvt_gym.gear.loaded_contact import MAX_TABLE_ENTRIES
 
         if micro_geometry is None:
             micro_geometry = ev_micro_geometry(pair)
@@ -235,7 +241,16 @@ def build_dynamics(
             raise TypeError(
                 f"micro_geometry must be a MeshMicroGeometry or None, got {type(micro_geometry).__name__}"
             )
-        stiffness = LoadedContact(pair, micro_geometry)
+        span = micro_geometry.period_cycles(pair)
+        if 2 * span * _CONTACT_TORQUES * _CONTACT_PHASES > MAX_TABLE_ENTRIES:
+            raise ValueError(
+                f"micro_geometry: errors on both gears repeat over the hunting period, {span} mesh cycles "
+                f"(lcm of {pair.teeth_pinion} and {pair.teeth_gear} teeth), too long for the environment's "
+                f"loaded-contact tables ({_CONTACT_TORQUES} torques x {_CONTACT_PHASES} phases per cycle, at "
+                f"most {MAX_TABLE_ENTRIES} entries); put the run-out and pitch deviations on one gear (a "
+                f"span of z_1 or z_2 cycles), or study the pair with GearDynamics and a coarser LoadedContact"
+            )
+        stiffness = LoadedContact(pair, micro_geometry, n_phase=_CONTACT_PHASES, n_torque=_CONTACT_TORQUES)
     elif micro_geometry is not None:
         raise ValueError("micro_geometry acts only with excitation='teeth'")
     return GearDynamics(gear=pair, params=params, stiffness=stiffness)

@@ -174,7 +174,7 @@ class ECVTGearEnv(BaselineQueries, gym.Env, EzPickle):
     | ``dynamics`` | ``None`` | ``DynamicParameters`` or dict of its fields |
     | ``mesh_stiffness`` | ``None`` | ``None``: the gear's TVMS table; a float: constant stiffness, N/m |
     | ``excitation`` | ``"teeth"`` | loaded contact: stiffness, STE, backlash; ``"sinusoid"``: TVMS + STE |
-    | ``micro_geometry`` | ``None`` | ``MeshMicroGeometry`` for ``"teeth"`` (None: ``ev_micro_geometry``) |
+    | ``micro_geometry`` | ``None`` | ``MeshMicroGeometry`` (None: ``ev_micro_geometry``), errors on 1 gear |
     | ``reward_weights`` | ``None`` | ``RewardWeights`` or dict of some of its fields |
     | ``action_type`` | ``"normalized"`` | ``"normalized"`` (box [-1, 1]) or ``"ratio"`` (physical ratio) |
     | ``segment_s`` | ``None`` | episode length (s) at a random start; ``None``: the whole cycle |
