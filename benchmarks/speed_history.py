@@ -1,9 +1,9 @@
 """The core's and the environment's speed commit by commit: which change made them faster or slower.
 
-Run ``python -m benchmarks.speed_history COMMIT [COMMIT ...] [--measure rk4|env] [--rounds 4]`` from a git
-checkout.  Each commit is checked out into a temporary worktree with its own Numba cache and, after a warm-up
-run that compiles it, timed in alternated rounds (A, B, C, A, B, C, ...) so that a load change on the shared
-machine hits every commit alike, through the public API every version has:
+Run ``python -m benchmarks.speed_history COMMIT [COMMIT ...] [--measure rk4|env] [--rounds 4]
+[--env-kwargs JSON]`` from a git checkout.  Each commit is checked out into a temporary worktree with its own
+Numba cache and, after a warm-up run that compiles it, timed in alternated rounds (A, B, C, A, B, C, ...) so
+that a load change on the shared machine hits every commit alike, through the public API every version has:
 
 * ``rk4`` (default): the headline figure of ``benchmarks/bench_core.py``, ``GearDynamics().integrate`` from
   the static state, 100 recorded mesh periods, the best of 61 runs, divided by the RK4 steps, in ns per step:
@@ -11,7 +11,8 @@ machine hits every commit alike, through the public API every version has:
 * ``env``: ``gymnasium.make("ECVTGear-v0")`` at that commit's defaults, 3000 seeded random-action steps after
   50 warm-up steps, in steps per second, with the RK4 steps per env step (``info["steps_per_period"]`` times
   the window's periods, 20 where a version does not report them) so that equal work can be told apart from
-  more physics.
+  more physics; ``--env-kwargs '{"settle_max_periods": 0}'`` passes keywords to ``gymnasium.make`` (a version
+  that refuses one runs its defaults, and its "keywords taken" column reads 0).
 
 Prints the best and the median round of each commit; the worktrees are removed at the end.
 """
@@ -48,10 +49,16 @@ print(json.dumps(out))
 """
 
 _ENV_TIMING = """
-import json, time
+import json, sys, time
 import gymnasium as gym
 import ecvt_gym
-env = gym.make("ECVTGear-v0")
+kwargs = json.loads(sys.argv[1])
+try:
+    env = gym.make("ECVTGear-v0", **kwargs)
+    taken = 1.0
+except TypeError:  # a version without one of the keywords: its defaults, reported as such
+    env = gym.make("ECVTGear-v0")
+    taken = 0.0
 env.reset(seed=0)
 env.action_space.seed(0)
 for _ in range(50):
@@ -67,20 +74,27 @@ for _ in range(3000):
     if term or trunc:
         env.reset()
 wall = time.perf_counter() - t0
-print(json.dumps({"steps/s": 3000 / wall, "RK4 steps per env step": rk4 / 3000}))
+print(json.dumps({"steps/s": 3000 / wall, "RK4 steps per env step": rk4 / 3000, "keywords taken": taken}))
 """
 
 #: what each measure prints, and whether more is better
-MEASURES = {"rk4": (CASES, False), "env": (("steps/s", "RK4 steps per env step"), True)}
+MEASURES = {"rk4": (CASES, False), "env": (("steps/s", "RK4 steps per env step", "keywords taken"), True)}
 
 
-def _time_commit(worktree: Path, cache: Path, workdir: Path, measure: str) -> dict[str, float]:
+def _time_commit(
+    worktree: Path, cache: Path, workdir: Path, measure: str, env_kwargs: str = "{}"
+) -> dict[str, float]:
     """One timing round of the checkout in ``worktree`` (the measure's figures by name), in a fresh
-    interpreter."""
+    interpreter (``env_kwargs``: the JSON keywords of ``gymnasium.make`` for the env measure)."""
     code = f"CASES = {CASES!r}\n{_RK4_TIMING}" if measure == "rk4" else _ENV_TIMING
     env = {"PYTHONPATH": str(worktree), "NUMBA_CACHE_DIR": str(cache), "PATH": "/usr/bin:/bin"}
     done = subprocess.run(
-        [sys.executable, "-c", code], cwd=workdir, env=env, capture_output=True, text=True, check=True
+        [sys.executable, "-c", code, env_kwargs],
+        cwd=workdir,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
     )
     return json.loads(done.stdout.strip().splitlines()[-1])
 
@@ -90,9 +104,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("commits", nargs="+", help="commits to compare (any git revision)")
     parser.add_argument("--measure", choices=list(MEASURES), default="rk4", help="what to time (default rk4)")
     parser.add_argument("--rounds", type=int, default=4, help="alternated timing rounds (default 4)")
+    parser.add_argument(
+        "--env-kwargs",
+        default="{}",
+        help="JSON keywords of gymnasium.make for --measure env (a commit whose env refuses one runs its "
+        "defaults; the column 'keywords taken' says which)",
+    )
     args = parser.parse_args(argv)
     if args.rounds < 1:
         parser.error(f"--rounds must be >= 1, got {args.rounds}")
+    try:
+        if not isinstance(json.loads(args.env_kwargs), dict):
+            raise ValueError
+    except ValueError:
+        parser.error(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
     repo = Path(subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True,
                                check=True).stdout.strip())  # fmt: skip
     results: dict[str, list[dict[str, float]]] = {c: [] for c in args.commits}
@@ -106,11 +131,11 @@ def main(argv: list[str] | None = None) -> int:
                                capture_output=True, text=True, check=True)  # fmt: skip
                 trees[commit] = tree
                 print(f"{commit}: compiling", file=sys.stderr, flush=True)
-                _time_commit(tree, root / f"cache{k}", root, args.measure)  # warm-up: the compile
+                _time_commit(tree, root / f"cache{k}", root, args.measure, args.env_kwargs)  # the compile
             for r in range(args.rounds):
                 for k, commit in enumerate(args.commits):
                     results[commit].append(
-                        _time_commit(trees[commit], root / f"cache{k}", root, args.measure)
+                        _time_commit(trees[commit], root / f"cache{k}", root, args.measure, args.env_kwargs)
                     )
                 print(f"round {r + 1} of {args.rounds} done", file=sys.stderr, flush=True)
         finally:

@@ -32,6 +32,9 @@ def test_history_tool_refuses_no_rounds(capsys: pytest.CaptureFixture[str]) -> N
     with pytest.raises(SystemExit):
         speed_history.main(["HEAD", "--rounds", "0"])
     assert "--rounds must be >= 1, got 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        speed_history.main(["HEAD", "--measure", "env", "--env-kwargs", "[1]"])
+    assert "--env-kwargs must be a JSON object, got '[1]'" in capsys.readouterr().err
 
 
 def test_tooth_error_tool_reads_the_env_and_the_raw_section() -> None:
