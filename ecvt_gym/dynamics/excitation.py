@@ -81,16 +81,28 @@ class MeshExcitation:
         read at the mirrored phase, as the kernels do); a float for a float, an array for an array."""
         from ..gear._mesh_stiffness_kernel import torque_coordinate
 
-        flanks = self.flank_table_n_per_m
-        n = flanks.shape[1] // 2
+        columns, closed_drive, closed_coast = self._closed_flanks
+        n = columns.size - 1
         coast = torque_nm < 0.0
-        table = flanks[:, n:] if coast else flanks[:, :n]
+        table = closed_coast if coast else closed_drive
         i0, ft = torque_coordinate(self.ln_torque_grid, abs(float(torque_nm)))
         row = table[0] if table.shape[0] == 1 else (1.0 - ft) * table[i0] + ft * table[i0 + 1]
         p = np.asarray(phase, dtype=np.float64)
         x = np.mod(-p if coast else p, 1.0) * n
-        value = np.interp(x, np.arange(n + 1, dtype=np.float64), np.append(row, row[0]))
+        value = np.interp(x, columns, row)
         return float(value) if value.ndim == 0 else value
+
+    @cached_property
+    def _closed_flanks(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Column numbers 0..n and each flank's table closed periodically (column n repeats column 0)."""
+        flanks = self.flank_table_n_per_m
+        n = flanks.shape[1] // 2
+        drive, coast = flanks[:, :n], flanks[:, n:]
+        return (
+            np.arange(n + 1, dtype=np.float64),
+            np.concatenate([drive, drive[:, :1]], axis=1),
+            np.concatenate([coast, coast[:, :1]], axis=1),
+        )
 
     @cached_property
     def _closed_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

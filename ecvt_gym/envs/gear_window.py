@@ -14,6 +14,7 @@ read back into a :class:`GearWindow` by :func:`read_window`.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -392,9 +393,16 @@ def quasi_static_phases(dynamics: GearDynamics) -> np.ndarray:
     cycle over the model's whole ``excitation_span`` (every tooth pair's cycle: with run-out the loaded TE
     holds the once-per-revolution order), spread uniformly over it and at most :data:`MAX_QUASI_STATIC_PHASES`
     (then each falls at another point of its mesh cycle)."""
-    span = dynamics.excitation_span
+    return _phases_over(dynamics.excitation_span)
+
+
+@functools.lru_cache(maxsize=64)
+def _phases_over(span: int) -> np.ndarray:
+    """:func:`quasi_static_phases` for an excitation span (mesh cycles), read-only and shared."""
     n = int(min(N_QUASI_STATIC_PHASES * span, MAX_QUASI_STATIC_PHASES))
-    return np.arange(n) * (span / n)
+    phases = np.arange(n) * (span / n)
+    phases.flags.writeable = False
+    return phases
 
 
 def forced_section_m(
