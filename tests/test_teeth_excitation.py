@@ -299,3 +299,18 @@ def test_periodic_orbits_with_runout_span_a_revolution():
     )  # fmt: skip
     np.testing.assert_allclose(back.final_state, orbit.state, rtol=1e-6, atol=1e-12)
     assert orbit.stable
+
+
+def test_sweep_reads_a_runout_locked_motion_as_span_periodic():
+    """The sweep's section is once per mesh period: with run-out the motion locked to the revolution is z1 T
+    (docs/motion_analysis.md section 1), where the perfect pair has its own periods and chaos."""
+    from ecvt_gym.analysis import bifurcation_sweep
+
+    micro = g.MeshMicroGeometry(pinion=g.GearMicroGeometry(runout_eccentricity_um=5.0))
+    model = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, micro, n_torque=8))
+    speeds = np.array([2000.0, 8000.0, 14000.0])
+    kw = {"torque_nm": 50.0, "n_transient": 100, "n_record": 100, "progress": False}
+    locked = bifurcation_sweep(speeds, model=model, **kw)
+    assert list(np.ravel(locked.labels)) == [f"{GEAR.teeth_pinion}T"] * 3
+    perfect = GearDynamics(GEAR, stiffness=g.LoadedContact(GEAR, g.MeshMicroGeometry(), n_torque=8))
+    assert f"{GEAR.teeth_pinion}T" not in set(np.ravel(bifurcation_sweep(speeds, model=perfect, **kw).labels))
