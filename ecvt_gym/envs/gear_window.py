@@ -133,7 +133,7 @@ class GearWindow:
 
     ``phase`` is the mesh phase at the window's end (cycles, modulo ``GearDynamics.excitation_span``: its
     integer part is the tooth index); DTE statistics in m over the recorded periods (or over the quasi-static
-    mesh cycle); ``contact_deflection_mean_m`` the flanks' mean elastic approach along the tooth normal (the
+    phases); ``contact_deflection_mean_m`` the flanks' mean elastic approach along the tooth normal (the
     mesh's own deflection, no backlash datum, signed: < 0 on the coast flank); ``dynamic_factor`` the peak
     over the static mesh force (1 in a quasi-static window; 0 where the static force is 0 and the factor
     undefined: a finite number for the info dict); ``lyapunov_per_period`` is 0 when not computed; ``trace_*``
