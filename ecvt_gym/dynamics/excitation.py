@@ -97,19 +97,14 @@ class MeshExcitation:
         """Column numbers 0..n and each flank's table closed periodically (column n repeats column 0)."""
         flanks = self.flank_table_n_per_m
         n = flanks.shape[1] // 2
-        drive, coast = flanks[:, :n], flanks[:, n:]
-        return (
-            np.arange(n + 1, dtype=np.float64),
-            np.concatenate([drive, drive[:, :1]], axis=1),
-            np.concatenate([coast, coast[:, :1]], axis=1),
-        )
+        return np.arange(n + 1, dtype=np.float64), _closed(flanks[:, :n]), _closed(flanks[:, n:])
 
     @cached_property
     def _closed_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Column numbers 0..n and the STE and backlash-widening rows closed periodically (column n = 0)."""
-        n = self.table.shape[1]
-        closed = np.concatenate([self.table, self.table[:, :1]], axis=1)
-        return np.arange(n + 1, dtype=np.float64), closed[EXC_STE], closed[EXC_HALF_BACKLASH]
+        closed = _closed(self.table)
+        columns = np.arange(self.table.shape[1] + 1, dtype=np.float64)
+        return columns, closed[EXC_STE], closed[EXC_HALF_BACKLASH]
 
     def ste_bound_m(self, params: Any) -> float:
         """Largest |STE| (m)."""
@@ -182,6 +177,11 @@ def _tvms_table(stiffness: Any) -> tuple[np.ndarray, np.ndarray]:
 def _periodic_rate(values: np.ndarray, n_phase: int) -> np.ndarray:
     """d(values)/dphase (per mesh cycle) by periodic central differences on ``n_phase`` columns per cycle."""
     return (np.roll(values, -1) - np.roll(values, 1)) * (0.5 * n_phase)
+
+
+def _closed(table: np.ndarray) -> np.ndarray:
+    """``table`` with its first column repeated after the last (one period closed, for ``np.interp``)."""
+    return np.concatenate([table, table[:, :1]], axis=1)
 
 
 def mesh_excitation(stiffness: Any) -> MeshExcitation:

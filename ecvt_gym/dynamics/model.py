@@ -466,7 +466,7 @@ class GearDynamics:
             job.params = self._pack(np.abs(torques), max(-torque, torque))
             job.torque_bp_nm = torques
         job.speed_bp_rpm = np.full(1, speed)
-        job.phase0 = float(job.stats[L.ST_FINAL_PHASE])
+        job.phase0 = job.final_phase
         job.time0_s = float(job.stats[L.ST_FINAL_TIME])
         job.n_transient = 0
         job.status = None

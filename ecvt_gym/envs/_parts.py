@@ -187,11 +187,6 @@ def build_drivetrain(vehicle: Any, motor: Any, variator: Any, driveline: Any) ->
     )
 
 
-#: the loaded-contact tables' resolution in the environment (LoadedContact's defaults)
-_CONTACT_PHASES = 256
-_CONTACT_TORQUES = 32
-
-
 def build_dynamics(
     gear: Any,
     dynamics: Any,
@@ -233,7 +228,7 @@ def build_dynamics(
         stiffness = check_range("mesh_stiffness", mesh_stiffness, 1e5, 1e12, "N/m")
     if excitation == "teeth":
         from ecvt_gym.gear import LoadedContact, MeshMicroGeometry, ev_micro_geometry
-        from ecvt_gym.gear.loaded_contact import MAX_TABLE_ENTRIES
+        from ecvt_gym.gear.loaded_contact import MAX_TABLE_ENTRIES, TablesTooLarge
 
         if micro_geometry is None:
             micro_geometry = ev_micro_geometry(pair)
@@ -241,16 +236,17 @@ def build_dynamics(
             raise TypeError(
                 f"micro_geometry must be a MeshMicroGeometry or None, got {type(micro_geometry).__name__}"
             )
-        span = micro_geometry.period_cycles(pair)
-        if 2 * span * _CONTACT_TORQUES * _CONTACT_PHASES > MAX_TABLE_ENTRIES:
+        try:
+            stiffness = LoadedContact(pair, micro_geometry)
+        except TablesTooLarge as exc:  # reworded: the env does not take LoadedContact's resolution keywords
             raise ValueError(
-                f"micro_geometry: errors on both gears repeat over the hunting period, {span} mesh cycles "
-                f"(lcm of {pair.teeth_pinion} and {pair.teeth_gear} teeth), too long for the environment's "
-                f"loaded-contact tables ({_CONTACT_TORQUES} torques x {_CONTACT_PHASES} phases per cycle, at "
-                f"most {MAX_TABLE_ENTRIES} entries); put the run-out and pitch deviations on one gear (a "
-                f"span of z_1 or z_2 cycles), or study the pair with GearDynamics and a coarser LoadedContact"
-            )
-        stiffness = LoadedContact(pair, micro_geometry, n_phase=_CONTACT_PHASES, n_torque=_CONTACT_TORQUES)
+                f"micro_geometry: errors on both gears repeat over the hunting period, {exc.n_cycles} mesh "
+                f"cycles (lcm of {pair.teeth_pinion} and {pair.teeth_gear} teeth), too long for the "
+                f"environment's loaded-contact tables ({exc.n_torque} torques x {exc.n_phase} phases per "
+                f"cycle, at most {MAX_TABLE_ENTRIES} entries); put the run-out and pitch deviations on one "
+                "gear (a span of z_1 or z_2 cycles), or study the pair with GearDynamics and a coarser "
+                "LoadedContact"
+            ) from None
     elif micro_geometry is not None:
         raise ValueError("micro_geometry acts only with excitation='teeth'")
     return GearDynamics(gear=pair, params=params, stiffness=stiffness)

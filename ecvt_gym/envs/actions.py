@@ -46,15 +46,14 @@ class RatioActions:
 
     def to_ratio(self, action: Any) -> float | np.ndarray:
         """Ratio of an action (scalars and arrays; a shape-(1,) action gives a float); no clipping."""
-        if type(action) is float:  # the env's own call: the same float64 arithmetic without an array
-            if self.action_type == "ratio":
-                return action
-            return self.ratio_min + 0.5 * (action + 1.0) * (self.ratio_max - self.ratio_min)
-        a = np.asarray(action, dtype=np.float64)
+        # the env's own call passes a float: the same float64 arithmetic without an array
+        a = action if type(action) is float else np.asarray(action, dtype=np.float64)
         if self.action_type == "ratio":
             out = a
         else:
             out = self.ratio_min + 0.5 * (a + 1.0) * (self.ratio_max - self.ratio_min)
+        if type(out) is float:
+            return out
         return float(out.reshape(-1)[0]) if out.size == 1 else out
 
     def to_action(self, ratio: Any) -> np.ndarray:

@@ -331,7 +331,7 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         return plan.quasi_static
     job = plan.job.run()
     n_periods = settings.n_transient + settings.n_record
-    code = 1
+    code, section = 1, None
     while True:
         if not job.ok:
             message = str(_error_of(job))
@@ -351,7 +351,8 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         n_periods += settings.n_record
     res = job.result()
     pdte, ptp = res.poincare_dte_m, res.dte_ptp_m
-    section = forced_section_m(dynamics, pdte, res.final_phase, plan.end_torque_nm)
+    if section is None:  # the loop read no section (classify=False); else it read the last chunk's
+        section = forced_section_m(dynamics, pdte, res.final_phase, plan.end_torque_nm)
     lyap = 0.0
     if settings.lyapunov and math.isfinite(res.lyapunov_per_s):
         lyap = res.lyapunov_per_s / dynamics.mesh_frequency_hz(plan.end_speed_rpm)

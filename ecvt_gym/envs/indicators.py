@@ -74,9 +74,8 @@ def motion_code(
     :data:`PERIOD_TOL_SHARE` of the DTE peak-to-peak, through its parts (tolerance and period search in one
     compiled call, :func:`ecvt_gym.envs._window_kernel.section_period`; the aperiodic decision) without its
     input checks, which a window's finite samples do not need; a record long enough for the 0-1 test goes
-    through the classifier itself.  A motion smaller than
-    :data:`PTP_FLOOR_M` reads as 1T (nothing moves); fewer than the classifier's minimum number of points
-    reads as unresolved.
+    through the classifier itself.  A motion smaller than :data:`PTP_FLOOR_M` reads as 1T (nothing moves);
+    fewer than the classifier's minimum number of points reads as unresolved.
 
     :param poincare_dte_m: DTE at the Poincare section, m.
     :param dte_ptp_m: DTE peak-to-peak over the recorded part, m.

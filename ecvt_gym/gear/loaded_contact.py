@@ -40,10 +40,31 @@ from ecvt_gym.gear.geometry import HelicalGearPair
 from ecvt_gym.gear.micro_geometry import MeshMicroGeometry, pack_micro_geometry
 from ecvt_gym.gear.tvms import MeshStiffness, broadcast_phase_torque
 
-__all__ = ["LoadedContact", "LoadedContactState", "LoadedContactTables", "MAX_TABLE_ENTRIES"]
+__all__ = [
+    "LoadedContact",
+    "LoadedContactState",
+    "LoadedContactTables",
+    "MAX_TABLE_ENTRIES",
+    "TablesTooLarge",
+]
 
 #: most (flank x cycle x torque x phase) entries of one table (each of the four quantities)
 MAX_TABLE_ENTRIES = 8_000_000
+
+
+class TablesTooLarge(ValueError):
+    """The loaded-contact tables of an error period would exceed :data:`MAX_TABLE_ENTRIES`.
+
+    ``n_cycles``, ``n_torque``, ``n_phase``: the span in mesh cycles and the resolution that was asked for.
+    """
+
+    def __init__(self, message: str, n_cycles: int, n_torque: int, n_phase: int) -> None:
+        super().__init__(message)
+        self.n_cycles = n_cycles
+        self.n_torque = n_torque
+        self.n_phase = n_phase
+
+
 _SOURCES = (
     "loaded_contact.py",
     "_loaded_contact_kernel.py",
@@ -225,10 +246,13 @@ class LoadedContact:
         self.tables: LoadedContactTables | None = None
         if build_tables:
             if entries > MAX_TABLE_ENTRIES:
-                raise ValueError(
+                raise TablesTooLarge(
                     f"the loaded-contact tables would hold {entries} entries (2 flanks x {n_cycles} mesh "
                     f"cycles x {ms.ln_torque_grid.size} torques x {ms.n_phase} phases) > "
-                    f"{MAX_TABLE_ENTRIES}; lower n_phase or n_torque, or pass build_tables=False"
+                    f"{MAX_TABLE_ENTRIES}; lower n_phase or n_torque, or pass build_tables=False",
+                    n_cycles,
+                    int(ms.ln_torque_grid.size),
+                    int(ms.n_phase),
                 )
             ms, mg, pitch1, pitch2, self.tables = _cached_tables(
                 gear,
