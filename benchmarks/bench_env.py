@@ -32,26 +32,28 @@ SECTION = "env"
 
 @contextlib.contextmanager
 def gear_kernel_timer() -> Iterator[dict[str, float]]:
-    """Count the wall time (``"s"``) and the RK4 steps (``"rk4"``) inside the compiled stretch kernel
-    (``integrate_stretch``, as :meth:`ecvt_gym.dynamics.StretchJob.run` calls it) while the block runs."""
-    from ecvt_gym.dynamics import jobs as kernels  # StretchJob.run calls jobs.integrate_stretch
+    """Count the wall time (``"s"``) and the RK4 steps (``"rk4"``) inside the compiled stretch kernel and its
+    settling chunks (``integrate_settled``, as :meth:`ecvt_gym.dynamics.StretchJob.run` calls it) while the
+    block runs."""
+    from ecvt_gym.dynamics import jobs as kernels  # StretchJob.run calls jobs.integrate_settled
 
-    original = kernels.integrate_stretch
+    original = kernels.integrate_settled
     kernel = {"s": 0.0, "rk4": 0}
 
     def timed(*args):
         t = time.perf_counter()
         status = original(*args)
         kernel["s"] += time.perf_counter() - t
-        kernel["rk4"] += (args[3] + args[4]) * args[5]  # (n_transient + n_record) * steps per period
+        # (n_transient + n_record (1 + settling chunks)) * steps per period
+        kernel["rk4"] += (args[3] + args[4] * (1 + int(args[-1][0]))) * args[5]
         return status
 
     timed.signatures = original.signatures  # compiled already: announce_compile stays quiet
-    kernels.integrate_stretch = timed
+    kernels.integrate_settled = timed
     try:
         yield kernel
     finally:
-        kernels.integrate_stretch = original
+        kernels.integrate_settled = original
 
 
 def random_steps(env: gymnasium.Env, n_steps: int) -> tuple[float, int]:

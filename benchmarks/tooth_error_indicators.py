@@ -5,7 +5,7 @@ Run ``python -m benchmarks.tooth_error_indicators [--steps 150] [--seed 1]``. ``
 of pinion run-out, and 2 um rms random single pitch deviations on the pinion (seed 0, both flanks). For the
 integrated windows it prints the share read as 1T and as unresolved, the settled window's mean length in mesh
 periods and the mean Poincare spread, as the env reads them (the section relative to each tooth pair's loaded
-static TE, ``gear_window.forced_section_m``) and, for the same windows' last records, as the raw section reads
+static TE, ``StretchJob.section_dte``) and, for the same windows' last records, as the raw section reads
 (``indicators.motion_code`` and ``poincare_spread`` on ``GearWindow.poincare_dte_m``).
 """
 

@@ -119,22 +119,68 @@ def test_no_observation_depends_on_the_episode_length() -> None:
 
 
 def test_settled_needs_every_sub_orbit_to_stop_drifting() -> None:
-    from ecvt_gym.envs.gear_window import SETTLED_SPREAD, settled
+    from ecvt_gym.dynamics import Settling
 
+    rule = Settling(max_periods=100, max_period=3)
     ptp = 1e-5
-    assert settled(np.full(10, 3e-6), ptp, 1)
+    assert rule.settled(np.full(10, 3e-6), ptp)
     drifting = 3e-6 + np.linspace(0.0, 0.1 * ptp, 10)  # passes a 2 % return test period by period
-    assert np.all(np.abs(np.diff(drifting)) < 0.02 * ptp) and not settled(drifting, ptp, 1)
+    assert np.all(np.abs(np.diff(drifting)) < 0.02 * ptp) and not rule.settled(drifting, ptp)
     two = np.tile([1e-6, 6e-6], 5)
-    assert settled(two, ptp, 2) and not settled(two, ptp, 1)
-    assert not settled(np.full(10, 3e-6), ptp, -2)  # chaos is never settled
-    assert 0.0 < SETTLED_SPREAD < 0.05
+    assert rule.settled(two, ptp) and not Settling(max_periods=100, max_period=1).settled(two, ptp)
+    scattered = np.random.default_rng(0).uniform(0.0, ptp, 10)  # no period: never settled
+    assert not rule.settled(scattered, ptp)
+    assert rule.settled(scattered * 1e-6, 0.5e-9)  # below the peak-to-peak floor nothing moves
+    assert 0.0 < rule.spread_share < 0.05
     # the threshold on the worst sub-orbit's population std: 2 std just below / above 1 % of ptp
     for share, expected in ((0.99, True), (1.01, False)):
-        half = 0.5 * share * SETTLED_SPREAD * ptp  # +-half around the mean: population std = half
+        half = 0.5 * share * rule.spread_share * ptp  # +-half around the mean: population std = half
         orbit = np.ravel(np.column_stack((np.tile([4e-6 - half, 4e-6 + half], 3), np.full(6, 1e-6))))
         assert np.std(orbit[0::2]) == pytest.approx(half, rel=1e-9)
-        assert settled(orbit, ptp, 2) is expected
+        assert rule.settled(orbit, ptp) is expected
+
+
+def test_settling_rule_refuses_bad_input_by_name() -> None:
+    from ecvt_gym.dynamics import GearDynamics, Settling
+
+    with pytest.raises(ValueError, match="max_period must be"):
+        Settling(max_periods=100, max_period=0)
+    with pytest.raises(ValueError, match="spread_share must be"):
+        Settling(max_periods=100, spread_share=0.0)
+    with pytest.raises(ValueError, match="section_dte_m must be"):
+        Settling(max_periods=100).settled(np.array([1e-6, np.nan, 1e-6]), 1e-6)
+    with pytest.raises(TypeError, match="settle must be a Settling"):
+        GearDynamics().job(np.zeros(10), settle=100)
+
+
+def test_settled_job_equals_the_python_loop_of_continued_chunks() -> None:
+    """GearDynamics.job(settle=...) runs its chunks inside the compiled call: the same final state, section
+    and statistics as a Python loop of continue_job with the rule's test, and the chunks counted."""
+    from ecvt_gym.dynamics import GearDynamics, Settling
+
+    model = GearDynamics()
+    rule = Settling(max_periods=200, max_period=3)
+    speeds, torques = np.linspace(5200.0, 6800.0, 11), np.linspace(40.0, 90.0, 11)
+    s0 = model.static_state(40.0)
+    settled_job = model.job(s0, speeds, torques, n_periods=10, n_transient=10, settle=rule).run()
+    loop = model.job(s0, speeds, torques, n_periods=10, n_transient=10).run()
+    chunks, n_periods = 0, 20
+    while n_periods + 10 <= rule.max_periods and not rule.settled(*loop.section_dte()):
+        loop = model.continue_job(loop, 6800.0, 90.0).run()
+        chunks, n_periods = chunks + 1, n_periods + 10
+    assert settled_job.n_settling_chunks == chunks >= 1
+    a, b = settled_job.result(), loop.result()
+    np.testing.assert_array_equal(a.final_state, b.final_state)
+    np.testing.assert_array_equal(a.poincare_dte_m, b.poincare_dte_m)
+    assert (a.final_phase, a.dte_rms_m, a.dte_ptp_m) == (b.final_phase, b.dte_rms_m, b.dte_ptp_m)
+    # without a rule, or with no budget beyond the stretch, nothing follows the stretch
+    budget = Settling(max_periods=20)
+    fixed = model.job(s0, speeds, torques, n_periods=10, n_transient=10, settle=budget).run()
+    assert fixed.n_settling_chunks == 0
+    np.testing.assert_array_equal(
+        fixed.result().final_state,
+        model.job(s0, speeds, torques, n_periods=10, n_transient=10).run().result().final_state,
+    )
 
 
 def test_settling_integrates_more_periods_only_while_unsettled() -> None:

@@ -30,8 +30,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ecvt_gym._validation import check_finite, check_finite_array, check_int_range, check_range
-from ecvt_gym.analysis._period_kernel import period_search, return_tolerance_into
 from ecvt_gym.analysis.zero_one import ZERO_ONE_MIN_POINTS, zero_one_test
+from ecvt_gym.dynamics.settling import (
+    DEFAULT_MIN_REPEATS,
+    DEFAULT_NOISE_REL_TOL,
+    DEFAULT_REL_TOL,
+    period_search,
+    return_tolerance_into,
+)
 
 __all__ = [
     "CODE_CHAOS",
@@ -53,11 +59,8 @@ CODE_UNRESOLVED = 0
 #: Fewest section points accepted by :func:`classify_motion`.
 MIN_POINTS = 8
 
-DEFAULT_REL_TOL = 1e-3
-DEFAULT_NOISE_REL_TOL = 1e-6
 DEFAULT_K_CHAOS = 0.5
 DEFAULT_LYAPUNOV_TOL = 0.01
-DEFAULT_MIN_REPEATS = 3
 
 
 def code_to_label(code: int) -> str:

@@ -19,6 +19,7 @@ from .jobs import StretchJob, run_jobs
 from .model import GearDynamics
 from .parameters import DynamicParameters
 from .results import MESH_STAT_NAMES, STAT_NAMES, IntegrationError, StretchResult, reduce_stats
+from .settling import Settling
 from .sweep_points import SweepPoints
 
 # imported on first use (the variational kernel's module is only needed by the orbit tools)
@@ -46,6 +47,7 @@ __all__ = [
     "IntegrationError",
     "StretchResult",
     "StretchJob",
+    "Settling",
     "SweepPoints",
     "SingleDofBacklash",
     "TangentResult",

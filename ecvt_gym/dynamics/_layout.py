@@ -110,6 +110,16 @@ ST_MESH_FORCE_MAX = 19  # maximum F_n (N)
 ST_STATIC_FORCE_SUM = 20  # sum of the static mesh force T / (r_bp cos beta_b) (N) at the same steps
 N_STAT = 21
 
+# --- settling rule of a stretch (Settling.vector(), read by kernels/period.section_settled) ----------------
+SE_MAX_CHUNKS = 0  # settling chunks of n_record periods allowed after the stretch (0: none)
+SE_MAX_N = 1  # largest period tried: min(max_period, n_record // min_repeats)
+SE_PTP_FLOOR = 2  # DTE peak-to-peak (m) at or below which nothing moves: settled
+SE_RETURN_TOL_SHARE = 3  # absolute return tolerance as a share of the DTE peak-to-peak
+SE_REL_TOL = 4  # return tolerance relative to the section's range
+SE_NOISE_REL_TOL = 5  # return tolerance relative to the section's largest magnitude
+SE_SPREAD_SHARE = 6  # settled: 2 std of every sub-sequence below this share of the DTE peak-to-peak
+N_SETTLE = 7
+
 # --- period values: the speed and torque constants of one mesh period ------------------------------------
 PERIOD_SPEED_CONSTANT = 0  # 1.0: the speed is constant over the period (the values below hold), 0.0: ramp
 PERIOD_F_MESH = 1  # mesh frequency (Hz) at constant speed

@@ -1,12 +1,13 @@
 """Integration jobs: a prepared stretch (:class:`StretchJob`) and several run at once (:func:`run_jobs`).
 
 :meth:`GearDynamics.job` validates a stretch's inputs, packs the parameters and allocates the outputs once;
-the job then runs the compiled stretch kernel alone (:meth:`StretchJob.run`) or batched with other jobs
-(:func:`run_jobs`: one compiled call that spreads the jobs over the cores with Numba ``prange``; the threads
-spin briefly between calls, so a vector environment pays no thread wake-up per step).  Each job writes only
-into its own arrays, so a batch gives the results of the jobs run one after the other, whatever the thread
-count.  :meth:`StretchJob.result` reduces the outputs into a :class:`StretchResult` or raises the job's
-:class:`IntegrationError`.
+the job then runs the compiled stretch kernel, with its settling chunks when a :class:`Settling` rule was
+given (:func:`ecvt_gym.dynamics.kernels.settle.integrate_settled`), alone (:meth:`StretchJob.run`) or batched
+with other jobs (:func:`run_jobs`: one compiled call that spreads the jobs over the cores with Numba
+``prange``; the threads spin briefly between calls, so a vector environment pays no thread wake-up per
+step).  Each job writes only into its own arrays, so a batch gives the results of the jobs run one after the
+other, whatever the thread count.  :meth:`StretchJob.result` reduces the outputs into a :class:`StretchResult`
+or raises the job's :class:`IntegrationError`.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 from ._compile_notice import announce_compile
 from ._layout import S_X, ST_DTE_MAX, ST_DTE_MIN, ST_FINAL_PHASE, ST_FINAL_TIME, STATUS_OK
-from .kernels import integrate_stretch, integrate_stretches
+from .kernels import forced_section_into, integrate_settled, integrate_stretches
 from .results import MESH_STAT_NAMES, IntegrationError, StretchResult, reduce_stats
 
 __all__ = ["StretchJob", "run_jobs"]
@@ -44,8 +45,13 @@ class StretchJob:
     (N_EXC_ROWS, n) the teeth-driven STE and half backlash (not read with the sinusoidal STE);
     ``speed_bp_rpm`` and ``torque_bp_nm`` the breakpoints of pinion speed and torque spread uniformly in
     phase over the stretch; ``trajectory_every`` (0: no trajectory); ``lyapunov``; ``lyapunov_d0`` the twin
-    distance.  Outputs: ``poincare`` (n_record, N_STATE), ``trajectory`` and ``trajectory_time_s``,
-    ``stats`` (N_STAT,); ``status`` is None until the job ran, then the kernel's ``STATUS_*`` code.
+    distance.  Settling (:mod:`ecvt_gym.dynamics.settling`): ``settle`` (N_SETTLE,) the rule's kernel
+    vector (no chunk when its ``SE_MAX_CHUNKS`` is 0), ``end_params``, ``end_speed_bp_rpm`` and
+    ``end_torque_bp_nm`` the chunks' packed parameters and end point, ``section_pattern`` (span,) the
+    forcing's quasi-static section DTE per tooth pair, from the start phase on (m; empty with identical
+    teeth).  Outputs: ``poincare`` (n_record, N_STATE), ``trajectory`` and ``trajectory_time_s``,
+    ``stats`` (N_STAT,) of the last record; ``settling_chunks`` (1,) the chunks run; ``status`` is None
+    until the job ran, then the kernel's ``STATUS_*`` code.
     ``failure_hint(job)`` makes the text saying what to change when the integration fails (the
     :class:`IntegrationError` hint, from the job's own inputs; called only then).
     """
@@ -69,6 +75,12 @@ class StretchJob:
     trajectory: np.ndarray
     trajectory_time_s: np.ndarray
     stats: np.ndarray
+    settle: np.ndarray
+    end_params: np.ndarray
+    end_speed_bp_rpm: np.ndarray
+    end_torque_bp_nm: np.ndarray
+    section_pattern: np.ndarray
+    settling_chunks: np.ndarray
     failure_hint: Callable[[StretchJob], str] = lambda job: ""
     status: int | None = field(default=None)
 
@@ -93,13 +105,19 @@ class StretchJob:
             self.trajectory,
             self.trajectory_time_s,
             self.stats,
+            self.settle,
+            self.end_params,
+            self.end_speed_bp_rpm,
+            self.end_torque_bp_nm,
+            self.section_pattern,
+            self.settling_chunks,
         )
 
     def run(self) -> StretchJob:
         """Integrate the stretch (once; a second call does nothing).  Returns the job."""
         if self.status is None:
-            announce_compile(integrate_stretch, "the gear kernel", STRETCH_COMPILE_TIME)
-            self.status = int(integrate_stretch(*self.kernel_arguments()))
+            announce_compile(integrate_settled, "the gear kernel", STRETCH_COMPILE_TIME)
+            self.status = int(integrate_settled(*self.kernel_arguments()))
         return self
 
     @property
@@ -108,13 +126,21 @@ class StretchJob:
         return self.status == STATUS_OK
 
     def section_dte(self) -> tuple[np.ndarray, float]:
-        """``(poincare_dte_m, dte_ptp_m)`` of a job that ran without a failure: the DTE at the Poincare
-        section (a copy) and the DTE peak-to-peak over the recorded steps (m), as :meth:`result` gives them,
-        without the rest of the reduction (what a settling decision reads between chunks)."""
+        """``(section_dte_m, dte_ptp_m)`` of a job that ran without a failure: the DTE at the Poincare
+        section of the last record relative to :attr:`section_pattern` (the samples themselves with identical
+        teeth: ``result().poincare_dte_m``), and the DTE peak-to-peak over the recorded steps (m): what the
+        settling rule read last, and what motion indicators should read."""
         if self.status != STATUS_OK:
             raise RuntimeError("section_dte needs a job that ran without a failure")
         st = self.stats
-        return self.poincare[:, S_X].copy(), max(st.item(ST_DTE_MAX) - st.item(ST_DTE_MIN), 0.0)
+        before = self.n_transient + self.n_settling_chunks * self.n_record
+        section = forced_section_into(self.poincare, self.section_pattern, before, np.empty(self.n_record))
+        return section, max(st.item(ST_DTE_MAX) - st.item(ST_DTE_MIN), 0.0)
+
+    @property
+    def n_settling_chunks(self) -> int:
+        """Settling chunks of ``n_record`` periods that ran after the stretch (0 before it ran)."""
+        return int(self.settling_chunks[0]) if self.status is not None else 0
 
     @property
     def final_phase(self) -> float:
@@ -159,11 +185,11 @@ class StretchJob:
 
 
 # positions of the kernel's arguments (see StretchJob.kernel_arguments), by kind, for the batched call
-_ARRAY_ARGS = (0, 6, 7, 8, 9, 10, 11, 14, 15, 16, 17)
+_ARRAY_ARGS = (0, 6, 7, 8, 9, 10, 11, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23)
 _FLOAT_ARGS = (1, 2)
 _INT_ARGS = (3, 4, 5, 12)
 _SHARED_ARGS = (13,)  # one value for the whole batch (lyapunov_d0: None or the twin distance)
-_N_ARGS = 18
+_N_ARGS = 24
 
 
 def _array_kind(a: np.ndarray) -> tuple:

@@ -5,8 +5,9 @@ the RK4 step count and allocates the outputs; the arithmetic lives in the compil
 :mod:`ecvt_gym.dynamics.kernels`, which nothing outside this package calls.  Three entry points:
 
 * :meth:`GearDynamics.integrate`: one stretch, a :class:`StretchResult` (or :class:`IntegrationError`);
-* :meth:`GearDynamics.job`: the same stretch prepared as a :class:`StretchJob` (named fields), to run later
-  alone or batched with others by :func:`ecvt_gym.dynamics.run_jobs` (the vector environment's path);
+* :meth:`GearDynamics.job`: the same stretch prepared as a :class:`StretchJob` (named fields), optionally
+  settled at its end point (:class:`ecvt_gym.dynamics.Settling`), to run later alone or batched with others
+  by :func:`ecvt_gym.dynamics.run_jobs` (the environment's path);
 * :meth:`GearDynamics.sweep`: many points integrated branch by branch in parallel, each continuing from the
   one before (:func:`ecvt_gym.analysis.bifurcation_sweep` plans the branches and classifies the result).
 """
@@ -25,6 +26,7 @@ from .excitation import MeshExcitation, mesh_excitation
 from .jobs import StretchJob
 from .parameters import DynamicParameters
 from .results import IntegrationError, StretchResult
+from .settling import Settling
 from .sweep_points import SweepPoints, run_sweep_points
 
 __all__ = ["GearDynamics", "StretchResult", "IntegrationError", "StretchJob", "SweepPoints"]
@@ -382,10 +384,14 @@ class GearDynamics:
         lyapunov: bool = False,
         time0_s: float = 0.0,
         steps_per_period: int | None = None,
+        settle: Settling | None = None,
     ) -> StretchJob:
         """A stretch of ``n_transient + n_periods`` mesh periods, validated, packed and allocated, not run.
 
-        The arguments are those of :meth:`integrate`.  ``job.run()`` integrates it (or
+        The arguments are those of :meth:`integrate`, and ``settle``: a :class:`Settling` rule, under which
+        the stretch goes on in chunks of ``n_periods`` at its last speed and torque breakpoints while its
+        Poincare section has not settled (:mod:`ecvt_gym.dynamics.settling`; the result is the last chunk's,
+        ``job.n_settling_chunks`` how many ran).  ``job.run()`` integrates it (or
         :func:`ecvt_gym.dynamics.run_jobs` with other jobs, on all cores); ``job.result()`` gives the
         :class:`StretchResult` or raises the :class:`IntegrationError`.  The job holds its own copy of the
         state.
@@ -422,6 +428,17 @@ class GearDynamics:
         else:
             n_steps = check_int_range("steps_per_period", steps_per_period, 4, MAX_STEPS_PER_MESH_PERIOD)
         n_traj = (n_periods * n_steps) // trajectory_every if trajectory_every > 0 else 0
+        params = self._pack(np.abs(torques), max_abs_torque)
+        if settle is None:
+            # no chunk; the arrays writable like a settled job's (the kernel's types, and one batch for both)
+            settle_vector, end_params, pattern = np.zeros(L.N_SETTLE), params, np.zeros(0)
+        elif not isinstance(settle, Settling):
+            raise TypeError(f"settle must be a Settling or None, got {type(settle).__name__}")
+        else:
+            settle_vector = settle.vector(n_transient, n_periods)
+            end_torque = torques.item(-1)
+            end_params = params if torques.size == 1 else self._pack(np.abs(torques[-1:]), abs(end_torque))
+            pattern = self._section_pattern(end_torque, phase0)
         return StretchJob(
             state=s.copy(),
             phase0=phase0,
@@ -429,7 +446,7 @@ class GearDynamics:
             n_transient=n_transient,
             n_record=n_periods,
             steps_per_period=n_steps,
-            params=self._pack(np.abs(torques), max_abs_torque),
+            params=params,
             stiffness_table=self.excitation.flank_table_n_per_m,
             ln_torque_grid=self.ln_torque_grid,
             excitation=self.excitation.table,
@@ -442,8 +459,23 @@ class GearDynamics:
             trajectory=np.empty((n_traj, L.N_STATE)),
             trajectory_time_s=np.empty(n_traj),
             stats=np.empty(L.N_STAT),
+            settle=settle_vector,
+            end_params=end_params,
+            end_speed_bp_rpm=speeds[-1:],
+            end_torque_bp_nm=torques[-1:],
+            section_pattern=pattern,
+            settling_chunks=np.zeros(1, dtype=np.int64),
             failure_hint=self._failure_hint,
         )
+
+    def _section_pattern(self, torque_nm: float, phase0: float) -> np.ndarray:
+        """The quasi-static DTE at the section phases ``phase0 + j`` (j < excitation_span) under the torque:
+        what a settling rule and the motion indicators remove from each section sample with tooth errors
+        (empty with identical teeth, whose samples are read as they are)."""
+        span = self.excitation_span
+        if span == 1:
+            return np.zeros(0)
+        return self.quasi_static_dte_m(torque_nm, phase0 + np.arange(span, dtype=np.float64))
 
     def continue_job(self, job: StretchJob, speed_rpm: float, torque_nm: float) -> StretchJob:
         """Rewind a job that ran to integrate ``job.n_record`` more mesh periods from where it ended, at a
@@ -451,9 +483,9 @@ class GearDynamics:
 
         The final state, mesh phase and time carry on; there is no transient; the RK4 steps per period, the
         trajectory and the Lyapunov setting stay.  The job's own arrays are reused, so its previous result
-        is overwritten: read it first.  Returns the same job, ready to run (``run()``).  Integrates what
-        :meth:`job` would for the same stretch from the job's final state, without its allocations (the
-        environment's settling chunks).
+        is overwritten: read it first.  Returns the same job, ready to run (``run()``), without settling
+        chunks.  Integrates what :meth:`job` would for the same stretch from the job's final state, without
+        its allocations.
 
         :raises RuntimeError: the job has not run, or its integration failed.
         """
@@ -469,6 +501,11 @@ class GearDynamics:
         job.phase0 = job.final_phase
         job.time0_s = float(job.stats[L.ST_FINAL_TIME])
         job.n_transient = 0
+        job.settle = np.zeros(L.N_SETTLE)
+        job.end_params = job.params
+        job.end_speed_bp_rpm, job.end_torque_bp_nm = job.speed_bp_rpm, job.torque_bp_nm
+        if job.section_pattern.size:
+            job.section_pattern = self._section_pattern(torque, job.phase0)
         job.status = None
         return job
 

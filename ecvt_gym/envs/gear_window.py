@@ -8,8 +8,9 @@ periods at the end point.  The recorded periods stand for the interval (quasi-st
 static transmission error over the excitation's span (:func:`quasi_static_window`).
 
 The window is prepared as a :class:`ecvt_gym.dynamics.StretchJob` by :func:`prepare_window` (through the
-one front door, :meth:`GearDynamics.job`), run (alone or batched with other environments' windows), and
-read back into a :class:`GearWindow` by :func:`read_window`.
+one front door, :meth:`GearDynamics.job`, with the settling rule of :attr:`WindowSettings.settling`), run
+(alone or batched with other environments' windows: its settling chunks run inside the same compiled call),
+and read back into a :class:`GearWindow` by :func:`read_window`.
 """
 
 from __future__ import annotations
@@ -21,11 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ecvt_gym._validation import check_int_range, check_range
-from ecvt_gym.dynamics import GearDynamics, StretchJob
+from ecvt_gym.dynamics import GearDynamics, Settling, StretchJob
 from ecvt_gym.dynamics._layout import S_X
 from ecvt_gym.dynamics.model import MAX_SPEED_RPM
 from ecvt_gym.envs import indicators
-from ecvt_gym.envs._window_kernel import ramp_breakpoints, worst_subsequence_std
+from ecvt_gym.envs._window_kernel import ramp_breakpoints
 
 __all__ = [
     "WindowSettings",
@@ -35,11 +36,8 @@ __all__ = [
     "quasi_static_window",
     "N_QUASI_STATIC_PHASES",
     "MIN_STEPS_PER_PERIOD",
-    "SETTLED_SPREAD",
-    "settled",
     "loaded_te_floor",
     "quasi_static_phases",
-    "forced_section_m",
     "MAX_QUASI_STATIC_PHASES",
 ]
 
@@ -66,11 +64,12 @@ class WindowSettings:
     :param classify: aperiodicity indicator from the motion classifier.
     :param max_period: largest period the per-step classifier looks for (1 .. 64).
     :param lyapunov: largest Lyapunov exponent each window (about twice the cost).
-    :param settle_max_periods: adaptive settling: while the recorded Poincare sequence has not converged to a
-        period of at most ``max_period`` (:func:`indicators.motion_code`), integrate ``n_record`` more
-        periods at the interval's end point, carrying state and phase, and record those instead, until the
-        window would exceed this many periods (0 .. 10 000, default 100; at or below ``n_transient +
-        n_record``, or without ``classify``: the fixed window).
+    :param settle_max_periods: adaptive settling: while the recorded Poincare sequence has not settled on a
+        period of at most ``max_period`` (:attr:`settling`, the rule of :class:`ecvt_gym.dynamics.Settling`
+        with the indicators' return tolerance), integrate ``n_record`` more periods at the interval's end
+        point, carrying state and phase, and record those instead, until the window would exceed this many
+        periods (0 .. 10 000, default 100; at or below ``n_transient + n_record``, or without ``classify``:
+        the fixed window).
     """
 
     n_transient: int = 10
@@ -113,6 +112,22 @@ class WindowSettings:
             )
         for name, value in checked.items():
             object.__setattr__(self, name, value)
+        object.__setattr__(
+            self,
+            "_settling",
+            Settling(
+                max_periods=self.settle_max_periods if self.classify else 0,
+                max_period=self.max_period,
+                return_tol_share=indicators.PERIOD_TOL_SHARE,
+                ptp_floor_m=indicators.PTP_FLOOR_M,
+            ),
+        )
+
+    @property
+    def settling(self) -> Settling:
+        """The window's settling rule (no chunk without ``classify``): a 2 % return tolerance of the DTE
+        peak-to-peak as the indicators use, and every sub-sequence of the period within 1 % of it."""
+        return self._settling
 
     def steps_for(self, dynamics: GearDynamics, min_speed_rpm: float) -> int:
         """RK4 steps per mesh period: fixed, or ``max(16, ceil(steps_per_fastest_mode f_max / f_mesh))``."""
@@ -314,50 +329,39 @@ def prepare_window(
         trajectory_every=1 if keep_trace else 0,
         lyapunov=settings.lyapunov,
         steps_per_period=settings.steps_for(dynamics, min(speeds)),
+        settle=settings.settling,
     )
     return WindowPlan(job, None, end_speed, end_torque, keep_trace)
 
 
 def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPlan) -> GearWindow:
-    """The :class:`GearWindow` of a prepared window (its job run first if it has not run), settled.
+    """The :class:`GearWindow` of a prepared window (its job, settling chunks included, run first if it has
+    not run).
 
-    With ``settings.settle_max_periods``, chunks of ``n_record`` periods at the end point follow the job
-    while the recorded Poincare sequence has not converged to a period (see :class:`WindowSettings`); the
-    indicators are those of the last chunk.  A numerical failure is returned (a quasi-static window flagged
+    The indicators are those of the last recorded chunk, read on its section relative to the forcing's
+    pattern (``StretchJob.section_dte``: each tooth pair's loaded static TE with tooth errors, the samples
+    themselves with identical teeth).  A numerical failure is returned (a quasi-static window flagged
     ``failure`` with the error's message), not raised: the environment ends the episode with the failure
     penalty.
     """
     if plan.job is None:
         return plan.quasi_static
     job = plan.job.run()
-    n_periods = settings.n_transient + settings.n_record
-    code, section = 1, None
-    while True:
-        if not job.ok:
-            message = str(_error_of(job))
-            return quasi_static_window(
-                dynamics, plan.end_torque_nm, plan.end_speed_rpm, 0.0, failure=True, message=message
-            )
-        if not settings.classify:
-            break
-        # the settling decision reads the section and the peak-to-peak only: a found period does not
-        # depend on the Lyapunov exponent, which only tells the aperiodic codes apart (below)
-        pdte, ptp = job.section_dte()
-        section = forced_section_m(dynamics, pdte, job.final_phase, plan.end_torque_nm)
-        code = indicators.motion_code(section, ptp, settings.max_period, None)
-        if n_periods + settings.n_record > settings.settle_max_periods or settled(section, ptp, code):
-            break
-        job = dynamics.continue_job(job, plan.end_speed_rpm, plan.end_torque_nm).run()
-        n_periods += settings.n_record
+    if not job.ok:
+        message = str(_error_of(job))
+        return quasi_static_window(
+            dynamics, plan.end_torque_nm, plan.end_speed_rpm, 0.0, failure=True, message=message
+        )
+    n_periods = settings.n_transient + settings.n_record * (1 + job.n_settling_chunks)
+    section, section_ptp = job.section_dte()
     res = job.result()
     pdte, ptp = res.poincare_dte_m, res.dte_ptp_m
-    if section is None:  # the loop read no section (classify=False); else it read the last chunk's
-        section = forced_section_m(dynamics, pdte, res.final_phase, plan.end_torque_nm)
+    code = indicators.motion_code(section, section_ptp, settings.max_period, None) if settings.classify else 1
     lyap = 0.0
     if settings.lyapunov and math.isfinite(res.lyapunov_per_s):
         lyap = res.lyapunov_per_s / dynamics.mesh_frequency_hz(plan.end_speed_rpm)
     if settings.classify and settings.lyapunov and code < 1:
-        code = indicators.motion_code(section, ptp, settings.max_period, lyap)
+        code = indicators.motion_code(section, section_ptp, settings.max_period, lyap)
     ac = min(res.dte_rms_m, 0.5 * ptp)
     aper = indicators.aperiodicity(code, settings.max_period) if settings.classify else 0.0
     trace_t = trace_x = None
@@ -404,46 +408,6 @@ def _phases_over(span: int) -> np.ndarray:
     phases = np.arange(n) * (span / n)
     phases.flags.writeable = False
     return phases
-
-
-def forced_section_m(
-    dynamics: GearDynamics, section_dte_m: np.ndarray, final_phase: float, torque_nm: float
-) -> np.ndarray:
-    """The Poincare DTE samples the motion indicators read: relative to the loaded static TE of each
-    sample's tooth pair when the excitation spans several mesh cycles (m).
-
-    The section is taken once per mesh period; with tooth errors the forcing repeats only after
-    ``dynamics.excitation_span`` periods (a revolution with run-out), longer than a window's record, and a
-    motion locked to it moves its section point from tooth pair to tooth pair.  Removing the quasi-static
-    pattern (the static DTE at each sample's phase, ``final_phase - k``, under the end torque) leaves what the
-    classifier, the settling test and the Poincare spread should see: constant for a locked 1T motion (the
-    run-out modulates at a small fraction of the mesh frequency, far below the modes), scattered when the
-    motion is not periodic.  With identical teeth (span 1) the samples are returned as they are.
-    """
-    if dynamics.excitation_span == 1:
-        return section_dte_m
-    phases = final_phase - np.arange(section_dte_m.size - 1, -1, -1.0)
-    return section_dte_m - dynamics.quasi_static_dte_m(torque_nm, phases)
-
-
-#: A recorded Poincare sequence counts as settled on its period when every sub-sequence of that period spreads
-#: over less than this share of the DTE peak-to-peak (``2 std / ptp``, the Poincare spread's measure)
-SETTLED_SPREAD = 0.01
-
-
-def settled(poincare_dte_m: np.ndarray, dte_ptp_m: float, code: int) -> bool:
-    """Whether a recorded Poincare sequence has converged to its period ``code`` (>= 1).
-
-    A period found within the classifier's tolerance is not enough: a transient that still drifts passes the
-    period test period by period.  Each of the ``code`` sub-sequences (every ``code``-th sample) must also
-    spread over less than :data:`SETTLED_SPREAD` of the DTE peak-to-peak.  Aperiodic codes are never settled.
-    """
-    if code < 1:
-        return False
-    if dte_ptp_m <= indicators.PTP_FLOOR_M:
-        return True
-    worst = worst_subsequence_std(np.ascontiguousarray(poincare_dte_m, dtype=np.float64), code)
-    return 2.0 * worst < SETTLED_SPREAD * dte_ptp_m
 
 
 def _error_of(job: StretchJob) -> Exception:

@@ -37,15 +37,14 @@ from ecvt_gym.analysis.classify import (
     classify_motion,
 )
 from ecvt_gym.analysis.zero_one import ZERO_ONE_MIN_POINTS
-from ecvt_gym.envs._window_kernel import section_period
+from ecvt_gym.dynamics.settling import PTP_FLOOR_M, section_period
+from ecvt_gym.dynamics.settling import RETURN_TOL_SHARE as PERIOD_TOL_SHARE
 
 __all__ = ["PTP_FLOOR_M", "PERIOD_TOL_SHARE", "poincare_spread", "std_of", "motion_code", "aperiodicity"]
 
-#: Below this DTE peak-to-peak (m) the Poincare spread is reported as 0: the motion is too small to resolve.
-PTP_FLOOR_M = 1e-9
-
-#: Two Poincare samples count as the same point when they differ by less than this share of the DTE range.
-PERIOD_TOL_SHARE = 0.02
+# PTP_FLOOR_M: below this DTE peak-to-peak (m) the Poincare spread is reported as 0 (the motion is too small
+# to resolve); PERIOD_TOL_SHARE: two Poincare samples count as the same point when they differ by less than
+# this share of the DTE range.  Both are the settling rule's (ecvt_gym.dynamics.settling).
 
 
 def poincare_spread(poincare_dte_m: np.ndarray, dte_ptp_m: float) -> float:
@@ -72,7 +71,7 @@ def motion_code(
 
     :func:`ecvt_gym.analysis.classify_motion` on the samples with a return tolerance of
     :data:`PERIOD_TOL_SHARE` of the DTE peak-to-peak, through its parts (tolerance and period search in one
-    compiled call, :func:`ecvt_gym.envs._window_kernel.section_period`; the aperiodic decision) without its
+    compiled call, :func:`ecvt_gym.dynamics.settling.section_period`; the aperiodic decision) without its
     input checks, which a window's finite samples do not need; a record long enough for the 0-1 test goes
     through the classifier itself.  A motion smaller than :data:`PTP_FLOOR_M` reads as 1T (nothing moves);
     fewer than the classifier's minimum number of points reads as unresolved.

@@ -5,7 +5,7 @@ own rows of the outputs, so the results are those of the sequential calls, bit f
 of threads.
 
 * :func:`integrate_stretches`: independent stretches (the batched environments' gear windows), each
-  :func:`.stretch.integrate_stretch` on its own arrays.
+  :func:`.settle.integrate_settled` (the stretch and its settling chunks) on its own arrays.
 * :func:`sweep_branches`: the points of a bifurcation sweep branch by branch, branches in parallel, points in
   order inside a branch, each continuing from the final state and phase of the one before.
 
@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit, prange
 
 from .. import _layout as L
+from .settle import integrate_settled
 from .stretch import integrate_stretch
 
 
@@ -146,10 +147,16 @@ def integrate_stretches(
     out_trajectory,
     out_trajectory_time,
     out_stats,
+    settles,
+    end_params,
+    end_speeds_bp_rpm,
+    end_torques_bp_nm,
+    section_patterns,
+    out_chunks,
     out_status,
 ):
     """Several independent stretches at once (``prange`` over them): stretch ``j`` is
-    ``integrate_stretch`` on entry ``j`` of every argument, skipped where ``active[j]`` is False.
+    ``integrate_settled`` on entry ``j`` of every argument, skipped where ``active[j]`` is False.
 
     The array arguments are tuples of arrays (one per stretch, each as for :func:`integrate_stretch`), the
     scalar ones arrays (float64: ``phase0s``, ``time0s``; int64: ``n_transients``, ``n_records``,
@@ -160,7 +167,7 @@ def integrate_stretches(
     """
     for j in prange(active.shape[0]):
         if active[j]:
-            out_status[j] = integrate_stretch(
+            out_status[j] = integrate_settled(
                 states[j],
                 phase0s[j],
                 time0s[j],
@@ -179,4 +186,10 @@ def integrate_stretches(
                 out_trajectory[j],
                 out_trajectory_time[j],
                 out_stats[j],
+                settles[j],
+                end_params[j],
+                end_speeds_bp_rpm[j],
+                end_torques_bp_nm[j],
+                section_patterns[j],
+                out_chunks[j],
             )
