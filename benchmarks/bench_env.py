@@ -40,12 +40,12 @@ def gear_kernel_timer() -> Iterator[dict[str, float]]:
     original = kernels.integrate_settled
     kernel = {"s": 0.0, "rk4": 0}
 
-    def timed(*args):
+    def timed(stretch, settling):
         t = time.perf_counter()
-        status = original(*args)
+        status = original(stretch, settling)
         kernel["s"] += time.perf_counter() - t
         # (n_transient + n_record (1 + settling chunks)) * steps per period
-        kernel["rk4"] += (args[3] + args[4] * (1 + int(args[-1][0]))) * args[5]
+        kernel["rk4"] += (stretch[3] + stretch[4] * (1 + int(settling[-1][0]))) * stretch[5]
         return status
 
     timed.signatures = original.signatures  # compiled already: announce_compile stays quiet

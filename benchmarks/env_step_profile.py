@@ -5,8 +5,8 @@ default settings (``--fixed-window``: 0.1's fixed 10 + 10 window, ``settle_max_p
 each listed function is wrapped with a wall-clock counter (``bench_env.counted``) for the measured steps (the
 wrappers add well under a microsecond per call), and the table gives the time per env step inside it and its
 calls per step. The rows nest (``read_window`` holds the compiled window with its settling chunks and the
-results): they do not sum. It is the map for the compiled interval step (docs/performance.md, open levers), not
-a target.
+results): they do not sum. It is the map for the compiled interval step (docs/performance.md, open levers),
+not a target.
 """
 
 from __future__ import annotations

@@ -84,27 +84,30 @@ class StretchJob:
     failure_hint: Callable[[StretchJob], str] = lambda job: ""
     status: int | None = field(default=None)
 
-    def kernel_arguments(self) -> tuple:
-        """The arguments of the compiled stretch kernel, in its order."""
-        return (
+    def kernel_arguments(self) -> tuple[tuple, tuple]:
+        """The arguments of the compiled kernel (``integrate_settled``): the stretch kernel's, in its order,
+        and the settling's."""
+        stretch = (  # the scalars as Python floats and ints: one compiled type whatever the caller gave
             self.state,
-            self.phase0,
-            self.time0_s,
-            self.n_transient,
-            self.n_record,
-            self.steps_per_period,
+            float(self.phase0),
+            float(self.time0_s),
+            int(self.n_transient),
+            int(self.n_record),
+            int(self.steps_per_period),
             self.params,
             self.stiffness_table,
             self.ln_torque_grid,
             self.excitation,
             self.speed_bp_rpm,
             self.torque_bp_nm,
-            self.trajectory_every,
+            int(self.trajectory_every),
             self.lyapunov_d0 if self.lyapunov else None,  # None: the kernel compiled without the twin
             self.poincare,
             self.trajectory,
             self.trajectory_time_s,
             self.stats,
+        )
+        settling = (
             self.settle,
             self.end_params,
             self.end_speed_bp_rpm,
@@ -112,6 +115,7 @@ class StretchJob:
             self.section_pattern,
             self.settling_chunks,
         )
+        return stretch, settling
 
     def run(self) -> StretchJob:
         """Integrate the stretch (once; a second call does nothing).  Returns the job."""
@@ -184,16 +188,22 @@ class StretchJob:
         )
 
 
-# positions of the kernel's arguments (see StretchJob.kernel_arguments), by kind, for the batched call
-_ARRAY_ARGS = (0, 6, 7, 8, 9, 10, 11, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23)
-_FLOAT_ARGS = (1, 2)
-_INT_ARGS = (3, 4, 5, 12)
-_SHARED_ARGS = (13,)  # one value for the whole batch (lyapunov_d0: None or the twin distance)
-_N_ARGS = 24
+# positions, in the stretch's arguments (StretchJob.kernel_arguments), of the arrays, whose kinds must agree
+# within one batched call, and of the value shared by the whole batch (lyapunov_d0: None or the twin distance)
+_ARRAY_ARGS = (0, 6, 7, 8, 9, 10, 11, 14, 15, 16, 17)
+_FLOAT_ARGS = (1, 2)  # the other scalars are ints
+_SHARED_ARG = 13
 
 
 def _array_kind(a: np.ndarray) -> tuple:
     return a.dtype, a.ndim, a.flags.c_contiguous, a.flags.writeable
+
+
+def _kinds(args: tuple[tuple, tuple]) -> tuple:
+    """What must agree between the jobs of one batched call (one compiled type per argument)."""
+    stretch, settling = args
+    arrays = [stretch[i] for i in _ARRAY_ARGS] + list(settling)
+    return (*(_array_kind(a) for a in arrays), stretch[_SHARED_ARG])
 
 
 def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
@@ -216,13 +226,10 @@ def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
         todo[0].run()
         return
     args = [job.kernel_arguments() for job in todo]
-    kinds = [_array_kind(args[0][i]) for i in _ARRAY_ARGS]
-    shared = [args[0][i] for i in _SHARED_ARGS]
-    batch, batch_args = [todo[0]], [args[0]]
-    for job, a in zip(todo[1:], args[1:], strict=True):
-        if all(_array_kind(a[i]) == kind for i, kind in zip(_ARRAY_ARGS, kinds, strict=True)) and all(
-            a[i] == value for i, value in zip(_SHARED_ARGS, shared, strict=True)
-        ):
+    kind = _kinds(args[0])
+    batch, batch_args = [], []
+    for job, a in zip(todo, args, strict=True):
+        if _kinds(a) == kind:
             batch.append(job)
             batch_args.append(a)
         else:
@@ -237,19 +244,19 @@ def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
     for slot, a in zip(slots, batch_args, strict=True):
         padded[slot] = a
         active[slot] = True
-    columns = list(zip(*padded, strict=True))
-    packed: list = [None] * _N_ARGS
-    for i in _ARRAY_ARGS:
-        packed[i] = columns[i]
-    for i in _FLOAT_ARGS:
-        packed[i] = np.array(columns[i], dtype=np.float64)
-    for i in _INT_ARGS:
-        packed[i] = np.array(columns[i], dtype=np.int64)
-    for i, value in zip(_SHARED_ARGS, shared, strict=True):
-        packed[i] = value
+    # by column: a tuple of the jobs' arrays per array argument, an array per scalar, the shared value
+    stretch_columns = []
+    for i, column in enumerate(zip(*(stretch for stretch, _ in padded), strict=True)):
+        if i == _SHARED_ARG:
+            stretch_columns.append(column[0])
+        elif i in _ARRAY_ARGS:
+            stretch_columns.append(column)
+        else:
+            stretch_columns.append(np.array(column, dtype=np.float64 if i in _FLOAT_ARGS else np.int64))
+    settling_columns = tuple(zip(*(settling for _, settling in padded), strict=True))
     status = np.zeros(n, dtype=np.int64)
     announce_compile(integrate_stretches, f"the batched gear kernel for {n} jobs", PARALLEL_COMPILE_TIME)
-    integrate_stretches(active, *packed, status)
+    integrate_stretches(active, tuple(stretch_columns), settling_columns, status)
     codes = status.tolist()
     for slot, job in zip(slots, batch, strict=True):
         job.status = int(codes[slot])

@@ -111,11 +111,14 @@ class Settling:
             object.__setattr__(self, name, value)
         # the kernel's vector but the two entries that depend on the stretch (chunks, largest period tried)
         v = np.zeros(L.N_SETTLE)
-        v[L.SE_PTP_FLOOR] = self.ptp_floor_m
-        v[L.SE_RETURN_TOL_SHARE] = self.return_tol_share
-        v[L.SE_REL_TOL] = self.rel_tol
-        v[L.SE_NOISE_REL_TOL] = self.noise_rel_tol
-        v[L.SE_SPREAD_SHARE] = self.spread_share
+        indices = [L.SE_PTP_FLOOR, L.SE_RETURN_TOL_SHARE, L.SE_REL_TOL, L.SE_NOISE_REL_TOL, L.SE_SPREAD_SHARE]
+        v[indices] = [
+            self.ptp_floor_m,
+            self.return_tol_share,
+            self.rel_tol,
+            self.noise_rel_tol,
+            self.spread_share,
+        ]
         object.__setattr__(self, "_base_vector", v)
 
     def chunks_for(self, n_transient: int, n_periods: int) -> int:

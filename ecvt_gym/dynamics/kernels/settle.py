@@ -6,6 +6,7 @@ from where the last one ended (state, mesh phase and time carried, no transient)
 constant speed and torque, and records those instead.  With ``settle[SE_MAX_CHUNKS] = 0`` it is the stretch
 alone.  Every run of the stretch kernel receives the arguments a Python loop of :meth:`GearDynamics.job`
 and :meth:`GearDynamics.continue_job` would give it, so the results are those of that loop, bit for bit.
+The stretch's arguments travel as one tuple (``StretchJob.kernel_arguments``), the settling's as another.
 
 The section the rule reads is the Poincare DTE relative to a pattern of the forcing
 (:func:`forced_section_into`): with tooth errors the forcing repeats only after ``span`` mesh periods and a
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 from numba import njit
 
+from ..._jit import HELPER
 from .. import _layout as L
 from .period import section_settled
 from .stretch import integrate_stretch
@@ -39,65 +41,22 @@ def forced_section_into(poincare, pattern, n_before, out):
 
 # KERNEL options (_jit.KERNEL) spelled out: the stretch kernel it calls is compiled with them
 @njit(cache=True, nogil=True, error_model="numpy")
-def integrate_settled(
-    state,
-    phase0,
-    time0,
-    n_transient,
-    n_record,
-    n_steps,
-    p,
-    table,
-    ln_torque_grid,
-    excitation,
-    speed_bp_rpm,
-    torque_bp_nm,
-    trajectory_every,
-    lyapunov_d0,
-    out_poincare,
-    out_trajectory,
-    out_trajectory_time,
-    out_stats,
-    settle,
-    end_p,
-    end_speed_bp_rpm,
-    end_torque_bp_nm,
-    section_pattern,
-    out_chunks,
-):
-    """The stretch of :func:`.stretch.integrate_stretch` (the first 18 arguments), then its settling chunks.
+def integrate_settled(stretch, settling):
+    """A stretch, then its settling chunks; returns the status of the last run of the stretch kernel.
 
-    :param settle: float64 (N_SETTLE,) the settling rule (``SE_*``).
-    :param end_p: float64 (N_PARAM,) the packed parameters at the end torque (the chunks').
-    :param end_speed_bp_rpm: float64 (1,) the end point's pinion speed.
-    :param end_torque_bp_nm: float64 (1,) the end point's pinion torque.
-    :param section_pattern: float64 (span,) or (0,): the forcing's pattern of the section DTE (m).
-    :param out_chunks: int64 (1,) receives the number of chunks integrated after the stretch.
-    :return: the status of the last run of the stretch kernel (the outputs are those of the last record).
+    :param stretch: the arguments of :func:`.stretch.integrate_stretch`, in its order (a tuple); its
+        outputs hold the last record's on return.
+    :param settling: ``(settle, end_p, end_speed_bp_rpm, end_torque_bp_nm, section_pattern, out_chunks)``:
+        float64 (N_SETTLE,) the rule (``SE_*``); float64 (N_PARAM,) the packed parameters at the end torque;
+        float64 (1,) the end point's pinion speed (rpm) and torque (N m); float64 (span,) or (0,) the
+        forcing's pattern of the section DTE (m); int64 (1,) receives the number of chunks integrated.
     """
-    status = integrate_stretch(
-        state,
-        phase0,
-        time0,
-        n_transient,
-        n_record,
-        n_steps,
-        p,
-        table,
-        ln_torque_grid,
-        excitation,
-        speed_bp_rpm,
-        torque_bp_nm,
-        trajectory_every,
-        lyapunov_d0,
-        out_poincare,
-        out_trajectory,
-        out_trajectory_time,
-        out_stats,
-    )
+    status = integrate_stretch(*stretch)
+    settle, end_p, end_speed_bp_rpm, end_torque_bp_nm, section_pattern, out_chunks = settling
     max_chunks = int(settle[L.SE_MAX_CHUNKS])
     chunks = 0
     if max_chunks > 0:
+        n_transient, n_record, out_poincare, out_stats = stretch[3], stretch[4], stretch[14], stretch[17]
         section = out_poincare[:, L.S_X].copy()
         while status == L.STATUS_OK and chunks < max_chunks:
             forced_section_into(out_poincare, section_pattern, n_transient + chunks * n_record, section)
@@ -105,25 +64,18 @@ def integrate_settled(
             if section_settled(section, dte_ptp, settle):
                 break
             chunks += 1
-            status = integrate_stretch(
-                state,
-                out_stats[L.ST_FINAL_PHASE],
-                out_stats[L.ST_FINAL_TIME],
-                0,
-                n_record,
-                n_steps,
-                end_p,
-                table,
-                ln_torque_grid,
-                excitation,
-                end_speed_bp_rpm,
-                end_torque_bp_nm,
-                trajectory_every,
-                lyapunov_d0,
-                out_poincare,
-                out_trajectory,
-                out_trajectory_time,
-                out_stats,
-            )
+            status = integrate_stretch(*_chunk(stretch, end_p, end_speed_bp_rpm, end_torque_bp_nm))
     out_chunks[0] = chunks
     return status
+
+
+@njit(**HELPER)
+def _chunk(s, end_p, end_speed_bp_rpm, end_torque_bp_nm):
+    """The stretch kernel's arguments of the next chunk: ``s`` from its end (final state, phase and time of
+    the last run), no transient, the end point's parameters and breakpoints, the same outputs."""
+    stats = s[17]
+    no_transient = s[3] - s[3]  # 0 of the argument's own integer type: the stretch kernel's one signature
+    return (
+        s[0], stats[L.ST_FINAL_PHASE], stats[L.ST_FINAL_TIME], no_transient, s[4], s[5], end_p, s[7], s[8],
+        s[9], end_speed_bp_rpm, end_torque_bp_nm, s[12], s[13], s[14], s[15], s[16], s[17],
+    )  # fmt: skip
