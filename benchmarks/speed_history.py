@@ -11,17 +11,19 @@ that a load change on the shared machine hits every commit alike, through the pu
 * ``env``: ``gymnasium.make("ECVTGear-v0")`` at that commit's defaults, 3000 seeded random-action steps after
   50 warm-up steps, in steps per second, with the RK4 steps per env step (``info["steps_per_period"]`` times
   the window's periods, 20 where a version does not report them) so that equal work can be told apart from
-  more physics; ``--env-kwargs '{"settle_max_periods": 0}'`` passes keywords to ``gymnasium.make`` (a version
-  that refuses one runs its defaults, and its "keywords taken" column reads 0).
+  more physics, and the wall time per env step inside the compiled gear window (the kernel entry each
+  version's env calls, wrapped with a counter) and around it (the Python of the step, the wrappers and the
+  random action); ``--env-kwargs '{"settle_max_periods": 0}'`` passes keywords to ``gymnasium.make`` (a
+  version that refuses one runs its defaults, and its "keywords taken" column reads 0).
 
-Prints the best and the median round of each commit; the worktrees are removed at the end.
+Prints the best and the median round of each commit (each row's figures from one round, ranked by its first
+figure); the worktrees are removed at the end.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -49,9 +51,30 @@ print(json.dumps(out))
 """
 
 _ENV_TIMING = """
-import json, sys, time
+import importlib, json, sys, time
 import gymnasium as gym
 import ecvt_gym
+# the compiled gear window's entry where each version's env looks it up at call time (newest first)
+window = [0.0]
+for module_name, name in (
+    ("ecvt_gym.dynamics.jobs", "integrate_settled"),
+    ("ecvt_gym.dynamics.jobs", "integrate_stretch"),
+    ("ecvt_gym.dynamics._kernels", "integrate_stretch"),
+):
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError:
+        continue
+    if hasattr(module, name):
+        kernel = getattr(module, name)
+        def timed(*args, _kernel=kernel):
+            t = time.perf_counter()
+            status = _kernel(*args)
+            window[0] += time.perf_counter() - t
+            return status
+        timed.signatures = kernel.signatures
+        setattr(module, name, timed)
+        break
 kwargs = json.loads(sys.argv[1])
 try:
     env = gym.make("ECVTGear-v0", **kwargs)
@@ -66,6 +89,7 @@ for _ in range(50):
     if term or trunc:
         env.reset()
 rk4 = 0
+window[0] = 0.0
 t0 = time.perf_counter()
 for _ in range(3000):
     _, _, term, trunc, info = env.step(env.action_space.sample())
@@ -74,11 +98,29 @@ for _ in range(3000):
     if term or trunc:
         env.reset()
 wall = time.perf_counter() - t0
-print(json.dumps({"steps/s": 3000 / wall, "RK4 steps per env step": rk4 / 3000, "keywords taken": taken}))
+print(json.dumps({
+    "steps/s": 3000 / wall,
+    "RK4 steps per env step": rk4 / 3000,
+    "us per step in the compiled window": window[0] / 3000 * 1e6,
+    "us per step around it": (wall - window[0]) / 3000 * 1e6,
+    "keywords taken": taken,
+}))
 """
 
 #: what each measure prints, and whether more is better
-MEASURES = {"rk4": (CASES, False), "env": (("steps/s", "RK4 steps per env step", "keywords taken"), True)}
+MEASURES = {
+    "rk4": (CASES, False),
+    "env": (
+        (
+            "steps/s",
+            "RK4 steps per env step",
+            "us per step in the compiled window",
+            "us per step around it",
+            "keywords taken",
+        ),
+        True,
+    ),
+}
 
 
 def _time_commit(
@@ -147,13 +189,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| commit | {header} |")
     print("|---|" + "---|" * len(names))
     for commit, rounds in results.items():
-        cells = []
-        for name in names:
-            values = [r[name] for r in rounds]
-            best = max(values) if more_is_better else min(values)
-            cells.append(f"{best:.1f} / {statistics.median(values):.1f}")
+        best, median = best_and_median(rounds, names[0], more_is_better)
+        cells = [f"{best[name]:.1f} / {median[name]:.1f}" for name in names]
         print(f"| {commit} | {' | '.join(cells)} |")
     return 0
+
+
+def best_and_median(
+    rounds: list[dict[str, float]], key: str, more_is_better: bool
+) -> tuple[dict[str, float], dict[str, float]]:
+    """The best and the median round by the measure's first figure ``key`` (the lower median for an even
+    count), each whole: every figure of a row comes from one round."""
+    ordered = sorted(rounds, key=lambda r: r[key], reverse=more_is_better)
+    return ordered[0], ordered[(len(ordered) - 1) // 2]
 
 
 if __name__ == "__main__":

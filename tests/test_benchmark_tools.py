@@ -35,6 +35,17 @@ def test_history_tool_refuses_no_rounds(capsys: pytest.CaptureFixture[str]) -> N
     assert "--env-kwargs must be a JSON object, got '[1]'" in capsys.readouterr().err
 
 
+def test_history_rows_come_whole_from_one_round() -> None:
+    # ranked by the first figure (more is better for steps/s): the best round and the lower median, each
+    # with its own other figures, never a mix of rounds
+    rounds = [{"steps/s": v, "us": 1e6 / v} for v in (2000.0, 2600.0, 2400.0, 1800.0)]
+    best, median = speed_history.best_and_median(rounds, "steps/s", more_is_better=True)
+    assert best == {"steps/s": 2600.0, "us": 1e6 / 2600.0}
+    assert median == {"steps/s": 2400.0, "us": 1e6 / 2400.0}
+    best, median = speed_history.best_and_median(rounds, "us", more_is_better=False)
+    assert best["steps/s"] == 2600.0 and median["steps/s"] == 2400.0
+
+
 def test_tooth_error_tool_reads_the_env_and_the_raw_section() -> None:
     # with run-out the env's indicators read the locked motion as 1T where the raw section is unresolved
     from ecvt_gym import gear as g

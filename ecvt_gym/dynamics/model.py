@@ -44,6 +44,10 @@ MAX_TORQUE_NM = 100_000.0
 MAX_PERIODS = 50_000_000
 
 
+#: the state entries :meth:`GearDynamics._static_displacements` gives, in its order (velocities stay 0)
+_STATIC_COORDINATES = [L.S_Y_P, L.S_Z_P, L.S_Y_G, L.S_Z_G, L.S_X]
+
+
 def _extremes(values: np.ndarray) -> tuple[float, float]:
     """``(min, max)`` of finite 1-D breakpoints as floats (a short array through a list: no numpy call)."""
     if values.size <= 64:
@@ -288,7 +292,7 @@ class GearDynamics:
             max_abs_torque_nm if abs_torques.size == 1 else float(abs_torques.sum()) / abs_torques.size
         )
         v[L.P_C_MESH] = self.mesh_damping_n_s_per_m(mean_abs_torque)
-        x_static = abs(float(self._static_coordinates(max_abs_torque_nm, self._k_min, 0.0)[L.S_X]))
+        x_static = abs(self._static_displacements(max_abs_torque_nm, self._k_min, 0.0)[-1])
         v[L.P_DIVERGENCE_BOUND] = 1.0e3 * (self._excitation_bound_m + x_static + 1e-6)
         return v
 
@@ -296,18 +300,25 @@ class GearDynamics:
     def _static_coordinates(
         self, torque_nm: float, k_mesh: float, ste_m: float, half_backlash_m: float | None = None
     ) -> np.ndarray:
+        q = np.zeros(L.N_STATE)
+        q[_STATIC_COORDINATES] = self._static_displacements(torque_nm, k_mesh, ste_m, half_backlash_m)
+        return q
+
+    def _static_displacements(
+        self, torque_nm: float, k_mesh: float, ste_m: float, half_backlash_m: float | None = None
+    ) -> tuple[float, float, float, float, float]:
+        """``(y_p, z_p, y_g, z_g, x)`` of the static equilibrium (m) at a torque, mesh stiffness, STE and half
+        backlash (default the model's): the bearings' deflections under the normal mesh force and the DTE."""
         p = self.params
         b = p.half_backlash_m if half_backlash_m is None else half_backlash_m
         sb, cb = math.sin(self.base_helix_angle_rad), math.cos(self.base_helix_angle_rad)
         f_n = torque_nm / (self.base_radius_pinion_m * cb)  # normal mesh force from m_e x'' = 0
-        q = np.zeros(L.N_STATE)
-        q[L.S_Y_P] = -f_n * sb / p.pinion_bearing_axial_stiffness_n_per_m
-        q[L.S_Z_P] = -f_n * cb / p.pinion_bearing_radial_stiffness_n_per_m
-        q[L.S_Y_G] = f_n * sb / p.gear_bearing_axial_stiffness_n_per_m
-        q[L.S_Z_G] = f_n * cb / p.gear_bearing_radial_stiffness_n_per_m
+        y_p = -f_n * sb / p.pinion_bearing_axial_stiffness_n_per_m
+        z_p = -f_n * cb / p.pinion_bearing_radial_stiffness_n_per_m
+        y_g = f_n * sb / p.gear_bearing_axial_stiffness_n_per_m
+        z_g = f_n * cb / p.gear_bearing_radial_stiffness_n_per_m
         delta = math.copysign(b, torque_nm) + f_n / k_mesh if torque_nm != 0.0 else 0.0
-        q[L.S_X] = (delta + ste_m - (q[L.S_Z_P] - q[L.S_Z_G]) * cb - (q[L.S_Y_P] - q[L.S_Y_G]) * sb) / cb
-        return q
+        return y_p, z_p, y_g, z_g, (delta + ste_m - (z_p - z_g) * cb - (y_p - y_g) * sb) / cb
 
     def quasi_static_dte_m(self, torque_nm: float, phases: Sequence[float] | np.ndarray) -> np.ndarray:
         """Static DTE (m) at each mesh phase (cycles) under a constant torque: the loaded static transmission
@@ -320,7 +331,7 @@ class GearDynamics:
         ph = np.asarray(phases, dtype=np.float64).ravel()
         e, b = self.excitation.ste_and_half_backlash_m(ph, self.params)
         # the bearings' share (an infinitely stiff mesh without backlash), then the mesh's at each phase
-        bearings = self._static_coordinates(t, math.inf, 0.0, 0.0)[L.S_X]
+        bearings = self._static_displacements(t, math.inf, 0.0, 0.0)[-1]
         cb = math.cos(self.base_helix_angle_rad)
         if t == 0.0:
             return bearings + e / cb
@@ -440,7 +451,7 @@ class GearDynamics:
             end_params = params if torques.size == 1 else self._pack(np.abs(torques[-1:]), abs(end_torque))
             pattern = self._section_pattern(end_torque, phase0)
         return StretchJob(
-            state=s.copy(),
+            state=s,  # check_finite_array's own copy
             phase0=phase0,
             time0_s=time0_s,
             n_transient=n_transient,

@@ -126,7 +126,8 @@ class Settling:
         return max(0, (self.max_periods - n_transient - n_periods) // n_periods)
 
     def vector(self, n_transient: int, n_periods: int) -> np.ndarray:
-        """The kernel's float64 (N_SETTLE,) rule for a stretch of ``n_transient + n_periods`` periods."""
+        """The kernel's float64 (N_SETTLE,) rule for a stretch of ``n_transient + n_periods`` periods (a new
+        array each call: a job owns its arrays)."""
         v = self._base_vector.copy()
         v[L.SE_MAX_CHUNKS] = self.chunks_for(n_transient, n_periods)
         v[L.SE_MAX_N] = min(self.max_period, n_periods // self.min_repeats)
