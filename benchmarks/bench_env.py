@@ -32,28 +32,27 @@ SECTION = "env"
 
 @contextlib.contextmanager
 def gear_kernel_timer() -> Iterator[dict[str, float]]:
-    """Count the wall time (``"s"``) and the RK4 steps (``"rk4"``) inside the compiled stretch kernel and its
-    settling chunks (``integrate_settled``, as :meth:`ecvt_gym.dynamics.StretchJob.run` calls it) while the
-    block runs."""
-    from ecvt_gym.dynamics import jobs as kernels  # StretchJob.run calls jobs.integrate_settled
+    """Count the wall time (``"s"``) and the RK4 steps (``"rk4"``) inside the compiled stretch kernel
+    (``integrate_stretch``, as :meth:`ecvt_gym.dynamics.StretchJob.run` calls it for the window and for each
+    settling chunk) while the block runs."""
+    from ecvt_gym.dynamics import jobs as kernels  # StretchJob.run calls jobs.integrate_stretch
 
-    original = kernels.integrate_settled
+    original = kernels.integrate_stretch
     kernel = {"s": 0.0, "rk4": 0}
 
-    def timed(stretch, settling):
+    def timed(*args):
         t = time.perf_counter()
-        status = original(stretch, settling)
+        status = original(*args)
         kernel["s"] += time.perf_counter() - t
-        # (n_transient + n_record (1 + settling chunks)) * steps per period
-        kernel["rk4"] += (stretch[3] + stretch[4] * (1 + int(settling[-1][0]))) * stretch[5]
+        kernel["rk4"] += (args[3] + args[4]) * args[5]  # (n_transient + n_record) * steps per period
         return status
 
     timed.signatures = original.signatures  # compiled already: announce_compile stays quiet
-    kernels.integrate_settled = timed
+    kernels.integrate_stretch = timed
     try:
         yield kernel
     finally:
-        kernels.integrate_settled = original
+        kernels.integrate_stretch = original
 
 
 def random_steps(env: gymnasium.Env, n_steps: int) -> tuple[float, int]:

@@ -4,7 +4,7 @@ Run ``python -m benchmarks.env_step_profile [--steps 2500] [--fixed-window]``. S
 default settings (``--fixed-window``: 0.1's fixed 10 + 10 window, ``settle_max_periods=0``), after a warm-up;
 each listed function is wrapped with a wall-clock counter (``bench_env.counted``) for the measured steps (the
 wrappers add well under a microsecond per call), and the table gives the time per env step inside it and its
-calls per step. The rows nest (``read_window`` holds the compiled window with its settling chunks and the
+calls per step. The rows nest (``read_window`` holds the compiled window, its settling chunks and the
 results): they do not sum. It is the map for the compiled interval step (docs/performance.md, open levers),
 not a target.
 """
@@ -34,7 +34,7 @@ PARTS = (
     ("    GearDynamics.job", model.GearDynamics, "job"),
     ("end_interval", ecvt_gear, "end_interval"),
     ("  read_window", interval, "read_window"),
-    ("    compiled gear window and its settling", jobs, "integrate_settled"),
+    ("    compiled gear window", jobs, "integrate_stretch"),
     ("    StretchJob.section_dte", jobs.StretchJob, "section_dte"),
     ("    StretchJob.result", jobs.StretchJob, "result"),
     ("    motion_code", indicators, "motion_code"),

@@ -57,7 +57,6 @@ import ecvt_gym
 # the compiled gear window's entry where each version's env looks it up at call time (newest first)
 window = [0.0]
 for module_name, name in (
-    ("ecvt_gym.dynamics.jobs", "integrate_settled"),
     ("ecvt_gym.dynamics.jobs", "integrate_stretch"),
     ("ecvt_gym.dynamics._kernels", "integrate_stretch"),
 ):

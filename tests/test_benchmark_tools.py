@@ -14,15 +14,15 @@ from benchmarks import env_step_profile, speed_history, tooth_error_indicators  
 
 def test_step_profile_counts_every_part_of_the_default_step() -> None:
     # every wrapped part is reached (a renamed function would leave its row at zero calls), each step once,
-    # the compiled window (its settling chunks inside) once per integrated window, and the wrappers are
+    # the compiled window once per integrated window and once per settling chunk, and the wrappers are
     # removed afterwards
     originals = [getattr(owner, name) for _, owner, name in env_step_profile.PARTS]
     step_us, parts = env_step_profile.profile(n_steps=60, seed=1)
     assert [getattr(owner, name) for _, owner, name in env_step_profile.PARTS] == originals
     assert parts["env.step"][1] == 1.0
     assert step_us >= parts["env.step"][0] > parts["end_interval"][0] > parts["  read_window"][0]
-    window_calls = parts["    compiled gear window and its settling"][1]
-    assert window_calls == parts["    GearDynamics.job"][1] == parts["    StretchJob.section_dte"][1] > 0.0
+    window_calls = parts["    compiled gear window"][1]
+    assert window_calls > parts["    GearDynamics.job"][1] == parts["    StretchJob.section_dte"][1] > 0.0
     assert all(calls > 0.0 for _, calls in parts.values())
 
 

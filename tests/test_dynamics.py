@@ -571,7 +571,6 @@ def test_kernel_helpers_without_a_python_entry_are_called_only_from_kernels() ->
         "ecvt_gym.dynamics.kernels.batch",
         "ecvt_gym.dynamics.kernels.reduce",
         "ecvt_gym.dynamics.kernels.period",
-        "ecvt_gym.dynamics.kernels.settle",
         "ecvt_gym.envs._window_kernel",
         "ecvt_gym.drivetrain._kernels",
     ]

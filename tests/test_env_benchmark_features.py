@@ -154,7 +154,7 @@ def test_settling_rule_refuses_bad_input_by_name() -> None:
 
 
 def test_settled_job_equals_the_python_loop_of_continued_chunks() -> None:
-    """GearDynamics.job(settle=...) runs its chunks inside the compiled call: the same final state, section
+    """GearDynamics.job(settle=...) runs its chunks in StretchJob.run: the same final state, section
     and statistics as a Python loop of continue_job with the rule's test, and the chunks counted."""
     from ecvt_gym.dynamics import GearDynamics, Settling
 

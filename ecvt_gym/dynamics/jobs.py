@@ -1,13 +1,13 @@
 """Integration jobs: a prepared stretch (:class:`StretchJob`) and several run at once (:func:`run_jobs`).
 
 :meth:`GearDynamics.job` validates a stretch's inputs, packs the parameters and allocates the outputs once;
-the job then runs the compiled stretch kernel, with its settling chunks when a :class:`Settling` rule was
-given (:func:`ecvt_gym.dynamics.kernels.settle.integrate_settled`), alone (:meth:`StretchJob.run`) or batched
-with other jobs (:func:`run_jobs`: one compiled call that spreads the jobs over the cores with Numba
+the job then runs the compiled stretch kernel alone (:meth:`StretchJob.run`) or batched with other jobs
+(:func:`run_jobs`: one compiled call that spreads the jobs over the cores with Numba
 ``prange``; the threads spin briefly between calls, so a vector environment pays no thread wake-up per
-step).  Each job writes only into its own arrays, so a batch gives the results of the jobs run one after the
-other, whatever the thread count.  :meth:`StretchJob.result` reduces the outputs into a :class:`StretchResult`
-or raises the job's :class:`IntegrationError`.
+step), then, under a :class:`Settling` rule, its settling chunks: one compiled call each, the rule's
+test between them compiled too.  Each job writes only into its own arrays, so a batch gives the results of
+the jobs run one after the other, whatever the thread count.  :meth:`StretchJob.result` reduces the outputs
+into a :class:`StretchResult` or raises the job's :class:`IntegrationError`.
 """
 
 from __future__ import annotations
@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._compile_notice import announce_compile
-from ._layout import S_X, ST_DTE_MAX, ST_DTE_MIN, ST_FINAL_PHASE, ST_FINAL_TIME, STATUS_OK
-from .kernels import forced_section_into, integrate_settled, integrate_stretches
+from ._layout import S_X, SE_MAX_CHUNKS, ST_DTE_MAX, ST_DTE_MIN, ST_FINAL_PHASE, ST_FINAL_TIME, STATUS_OK
+from .kernels import integrate_stretch, integrate_stretches
+from .kernels.period import forced_section_into, section_settled
 from .results import MESH_STAT_NAMES, IntegrationError, StretchResult, reduce_stats
 
 __all__ = ["StretchJob", "run_jobs"]
@@ -84,45 +85,67 @@ class StretchJob:
     failure_hint: Callable[[StretchJob], str] = lambda job: ""
     status: int | None = field(default=None)
 
-    def kernel_arguments(self) -> tuple[tuple, tuple]:
-        """The arguments of the compiled kernel (``integrate_settled``): the stretch kernel's, in its order,
-        and the settling's."""
-        stretch = (  # the scalars as Python floats and ints: one compiled type whatever the caller gave
+    def kernel_arguments(self) -> tuple:
+        """The arguments of the compiled stretch kernel, in its order."""
+        return (
             self.state,
-            float(self.phase0),
-            float(self.time0_s),
-            int(self.n_transient),
-            int(self.n_record),
-            int(self.steps_per_period),
+            self.phase0,
+            self.time0_s,
+            self.n_transient,
+            self.n_record,
+            self.steps_per_period,
             self.params,
             self.stiffness_table,
             self.ln_torque_grid,
             self.excitation,
             self.speed_bp_rpm,
             self.torque_bp_nm,
-            int(self.trajectory_every),
+            self.trajectory_every,
             self.lyapunov_d0 if self.lyapunov else None,  # None: the kernel compiled without the twin
             self.poincare,
             self.trajectory,
             self.trajectory_time_s,
             self.stats,
         )
-        settling = (
-            self.settle,
-            self.end_params,
-            self.end_speed_bp_rpm,
-            self.end_torque_bp_nm,
-            self.section_pattern,
-            self.settling_chunks,
-        )
-        return stretch, settling
 
     def run(self) -> StretchJob:
-        """Integrate the stretch (once; a second call does nothing).  Returns the job."""
+        """Integrate the stretch and its settling chunks (once; a second call does nothing); the job."""
         if self.status is None:
-            announce_compile(integrate_settled, "the gear kernel", STRETCH_COMPILE_TIME)
-            self.status = int(integrate_settled(*self.kernel_arguments()))
+            announce_compile(integrate_stretch, "the gear kernel", STRETCH_COMPILE_TIME)
+            self.status = int(integrate_stretch(*self.kernel_arguments()))
+            self._settle()
         return self
+
+    def _settle(self) -> None:
+        """The settling chunks after the stretch ran: while the rule's test fails on the last record's
+        section and chunks are left, ``n_record`` more periods from where it ended (state, phase and time
+        carried, no transient) at the end point's constant speed and torque (the kernel's arguments that
+        :meth:`GearDynamics.continue_job` gives)."""
+        max_chunks = int(self.settle[SE_MAX_CHUNKS])
+        chunks = 0
+        if max_chunks > 0 and self.status == STATUS_OK:
+            section = np.empty(self.n_record)
+            stats = self.stats
+            args = list(self.kernel_arguments())
+            args[3], args[6], args[10], args[11] = (
+                0,
+                self.end_params,
+                self.end_speed_bp_rpm,
+                self.end_torque_bp_nm,
+            )
+            while chunks < max_chunks:
+                forced_section_into(
+                    self.poincare, self.section_pattern, self.n_transient + chunks * self.n_record, section
+                )
+                dte_ptp = max(stats.item(ST_DTE_MAX) - stats.item(ST_DTE_MIN), 0.0)
+                if section_settled(section, dte_ptp, self.settle):
+                    break
+                chunks += 1
+                args[1], args[2] = stats.item(ST_FINAL_PHASE), stats.item(ST_FINAL_TIME)
+                self.status = int(integrate_stretch(*args))
+                if self.status != STATUS_OK:
+                    break
+        self.settling_chunks[0] = chunks
 
     @property
     def ok(self) -> bool:
@@ -188,26 +211,21 @@ class StretchJob:
         )
 
 
-# positions, in the stretch's arguments (StretchJob.kernel_arguments), of the arrays, whose kinds must agree
-# within one batched call, and of the value shared by the whole batch (lyapunov_d0: None or the twin distance)
+# positions of the kernel's arguments (see StretchJob.kernel_arguments), by kind, for the batched call
 _ARRAY_ARGS = (0, 6, 7, 8, 9, 10, 11, 14, 15, 16, 17)
-_FLOAT_ARGS = (1, 2)  # the other scalars are ints
-_SHARED_ARG = 13
+_FLOAT_ARGS = (1, 2)
+_INT_ARGS = (3, 4, 5, 12)
+_SHARED_ARGS = (13,)  # one value for the whole batch (lyapunov_d0: None or the twin distance)
+_N_ARGS = 18
 
 
 def _array_kind(a: np.ndarray) -> tuple:
     return a.dtype, a.ndim, a.flags.c_contiguous, a.flags.writeable
 
 
-def _kinds(args: tuple[tuple, tuple]) -> tuple:
-    """What must agree between the jobs of one batched call (one compiled type per argument)."""
-    stretch, settling = args
-    arrays = [stretch[i] for i in _ARRAY_ARGS] + list(settling)
-    return (*(_array_kind(a) for a in arrays), stretch[_SHARED_ARG])
-
-
 def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
-    """Run the jobs that have not run, together, in one compiled call over the cores.
+    """Run the jobs that have not run, together, in one compiled call over the cores, then each job's settling
+    chunks (:class:`Settling`).
 
     :param jobs: the stretches (no two jobs may share an output array: make each with
         :meth:`GearDynamics.job`).
@@ -226,10 +244,13 @@ def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
         todo[0].run()
         return
     args = [job.kernel_arguments() for job in todo]
-    kind = _kinds(args[0])
-    batch, batch_args = [], []
-    for job, a in zip(todo, args, strict=True):
-        if _kinds(a) == kind:
+    kinds = [_array_kind(args[0][i]) for i in _ARRAY_ARGS]
+    shared = [args[0][i] for i in _SHARED_ARGS]
+    batch, batch_args = [todo[0]], [args[0]]
+    for job, a in zip(todo[1:], args[1:], strict=True):
+        if all(_array_kind(a[i]) == kind for i, kind in zip(_ARRAY_ARGS, kinds, strict=True)) and all(
+            a[i] == value for i, value in zip(_SHARED_ARGS, shared, strict=True)
+        ):
             batch.append(job)
             batch_args.append(a)
         else:
@@ -244,19 +265,20 @@ def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
     for slot, a in zip(slots, batch_args, strict=True):
         padded[slot] = a
         active[slot] = True
-    # by column: a tuple of the jobs' arrays per array argument, an array per scalar, the shared value
-    stretch_columns = []
-    for i, column in enumerate(zip(*(stretch for stretch, _ in padded), strict=True)):
-        if i == _SHARED_ARG:
-            stretch_columns.append(column[0])
-        elif i in _ARRAY_ARGS:
-            stretch_columns.append(column)
-        else:
-            stretch_columns.append(np.array(column, dtype=np.float64 if i in _FLOAT_ARGS else np.int64))
-    settling_columns = tuple(zip(*(settling for _, settling in padded), strict=True))
+    columns = list(zip(*padded, strict=True))
+    packed: list = [None] * _N_ARGS
+    for i in _ARRAY_ARGS:
+        packed[i] = columns[i]
+    for i in _FLOAT_ARGS:
+        packed[i] = np.array(columns[i], dtype=np.float64)
+    for i in _INT_ARGS:
+        packed[i] = np.array(columns[i], dtype=np.int64)
+    for i, value in zip(_SHARED_ARGS, shared, strict=True):
+        packed[i] = value
     status = np.zeros(n, dtype=np.int64)
     announce_compile(integrate_stretches, f"the batched gear kernel for {n} jobs", PARALLEL_COMPILE_TIME)
-    integrate_stretches(active, tuple(stretch_columns), settling_columns, status)
+    integrate_stretches(active, *packed, status)
     codes = status.tolist()
     for slot, job in zip(slots, batch, strict=True):
         job.status = int(codes[slot])
+        job._settle()

@@ -5,9 +5,10 @@ toward its attractor.  With a :class:`Settling` rule, :meth:`GearDynamics.job` p
 integrated, goes on in chunks of ``n_periods`` mesh periods at the end point's constant speed and torque
 (state, phase and time carried) while the recorded section has not settled, until the stretch would exceed
 ``max_periods``; the outputs are those of the last chunk, and :attr:`StretchJob.n_settling_chunks` says
-how many ran.  The loop runs inside the compiled call (:func:`ecvt_gym.dynamics.kernels.settle
-.integrate_settled`): its result is that of calling :meth:`GearDynamics.continue_job` in a Python loop with
-the same test, without the loop's Python.
+how many ran.  :meth:`StretchJob.run` runs the chunks, each one call of the compiled stretch kernel with the
+arguments :meth:`GearDynamics.continue_job` would give it, the test between them compiled too (a loop inside
+one compiled call was measured: no faster within the noise of a step, and 9 s more of first compilation,
+the stretch kernel being compiled again as its callee).
 
 The section is settled when the DTE peak-to-peak is at most ``ptp_floor_m`` (nothing moves), or when the
 Poincare DTE samples have a period ``n <= max_period`` (each returns after ``n`` sections within

@@ -9,7 +9,7 @@ static transmission error over the excitation's span (:func:`quasi_static_window
 
 The window is prepared as a :class:`ecvt_gym.dynamics.StretchJob` by :func:`prepare_window` (through the
 one front door, :meth:`GearDynamics.job`, with the settling rule of :attr:`WindowSettings.settling`), run
-(alone or batched with other environments' windows: its settling chunks run inside the same compiled call),
+(alone or batched with other environments' windows, then its settling chunks),
 and read back into a :class:`GearWindow` by :func:`read_window`.
 """
 

@@ -78,8 +78,9 @@ def splittable_core(env: gym.Env, pass_through: tuple[type, ...] = PASS_THROUGH_
 
 
 def _window_work(job: StretchJob) -> int:
-    """RK4 steps of a gear window (its cost, up to a factor)."""
-    return job.steps_per_period * (job.n_transient + job.n_record) * (2 if job.lyapunov else 1)
+    """RK4 steps of a gear window that ran, its settling chunks included (its cost, up to a factor)."""
+    periods = job.n_transient + job.n_record * (1 + job.n_settling_chunks)
+    return job.steps_per_period * periods * (2 if job.lyapunov else 1)
 
 
 class GearWindowBatch:
@@ -140,8 +141,7 @@ class GearWindowBatch:
                 job = core.begin_step(actions[i])
                 if job is not None:
                     jobs.append(job)
-        work = sum(_window_work(job) for job in jobs)
-        timed = self.parallel == "auto" and work > 0 and len(jobs) > 1
+        timed = self.parallel == "auto" and len(jobs) > 1
         mode = self.last_mode = self._mode(timed)
         start = self._clock() if timed else 0.0
         if mode == "threads":
@@ -156,7 +156,8 @@ class GearWindowBatch:
             for job in jobs:
                 job.run()
         if timed:
-            self._record(mode, (self._clock() - start) / work)
+            elapsed = self._clock() - start
+            self._record(mode, elapsed / sum(_window_work(job) for job in jobs))
         self.steps_by_mode[mode] += 1
 
     def _record(self, mode: str, cost: float) -> None:

@@ -6,8 +6,8 @@
   values and the stage blocks the right-hand side reads;
 * :mod:`.step`: the RK4 step on stage blocks and its split at a contact event;
 * :mod:`.stretch`: one whole stretch in one call (step loop, statistics, Lyapunov twin);
-* :mod:`.period`: the period test of a Poincare section and the settling rule;
-* :mod:`.settle`: a stretch and its settling chunks at the end point in one call;
+* :mod:`.period`: the period test of a Poincare section, the section relative to the forcing's pattern and
+  the settling rule (read between the chunks of a settled stretch);
 * :mod:`.batch`: the ``prange`` drivers (independent stretches, sweep branches).
 
 Only :mod:`ecvt_gym.dynamics` calls them; the layouts of their arrays are in :mod:`ecvt_gym.dynamics._layout`.
@@ -19,14 +19,11 @@ compiled, not the files of the kernels it inlined, so after editing one of these
 from __future__ import annotations
 
 from .batch import integrate_stretches, sweep_branches
-from .settle import forced_section_into, integrate_settled
 from .step import hermite_crossing
 from .stretch import integrate_stretch
 
 __all__ = [
-    "forced_section_into",
     "hermite_crossing",
-    "integrate_settled",
     "integrate_stretch",
     "integrate_stretches",
     "sweep_branches",

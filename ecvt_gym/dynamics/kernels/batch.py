@@ -5,7 +5,7 @@ own rows of the outputs, so the results are those of the sequential calls, bit f
 of threads.
 
 * :func:`integrate_stretches`: independent stretches (the batched environments' gear windows), each
-  :func:`.settle.integrate_settled` (the stretch and its settling chunks) on its own arrays.
+  :func:`.stretch.integrate_stretch` on its own arrays.
 * :func:`sweep_branches`: the points of a bifurcation sweep branch by branch, branches in parallel, points in
   order inside a branch, each continuing from the final state and phase of the one before.
 
@@ -21,7 +21,6 @@ import numpy as np
 from numba import njit, prange
 
 from .. import _layout as L
-from .settle import integrate_settled
 from .stretch import integrate_stretch
 
 
@@ -127,27 +126,57 @@ def sweep_branches(
 
 
 @njit(cache=True, parallel=True)
-def integrate_stretches(active, stretch_columns, settling_columns, out_status):
+def integrate_stretches(
+    active,
+    states,
+    phase0s,
+    time0s,
+    n_transients,
+    n_records,
+    n_steps,
+    params,
+    tables,
+    ln_torque_grids,
+    excitations,
+    speeds_bp_rpm,
+    torques_bp_nm,
+    trajectory_every,
+    lyapunov_d0,
+    out_poincare,
+    out_trajectory,
+    out_trajectory_time,
+    out_stats,
+    out_status,
+):
     """Several independent stretches at once (``prange`` over them): stretch ``j`` is
-    ``integrate_settled`` on entry ``j`` of every column, skipped where ``active[j]`` is False.
+    ``integrate_stretch`` on entry ``j`` of every argument, skipped where ``active[j]`` is False.
 
-    ``stretch_columns`` holds the arguments of :func:`.stretch.integrate_stretch` by column: a tuple of
-    arrays (one per stretch) for each array argument, an array of the stretches' values for each scalar
-    (float64 ``phase0``, ``time0``; int64 ``n_transient``, ``n_record``, ``n_steps``,
-    ``trajectory_every``), and one ``lyapunov_d0`` for all (None or the twin distance: each its own
-    specialisation); ``settling_columns`` the settling's arrays, a tuple of arrays each.  Each stretch writes
+    The array arguments are tuples of arrays (one per stretch, each as for :func:`integrate_stretch`), the
+    scalar ones arrays (float64: ``phase0s``, ``time0s``; int64: ``n_transients``, ``n_records``,
+    ``n_steps``, ``trajectory_every``; bool: ``active``), but ``lyapunov_d0``: one for all, None or the
+    twin distance (each its own specialisation of ``integrate_stretch``).  Each stretch writes
     only into its own arrays, and ``out_status[j]`` receives its status: the results are those of the
     sequential calls, bit for bit, whatever the number of threads.
     """
-    (states, phase0s, time0s, n_transients, n_records, n_steps, params, tables, grids, excitations, speeds,
-     torques, every, lyapunov_d0, poincare, trajectory, trajectory_time, stats) = stretch_columns  # fmt: skip
-    settles, end_params, end_speeds, end_torques, patterns, chunks = settling_columns
     for j in prange(active.shape[0]):
         if active[j]:
-            stretch = (
-                states[j], phase0s[j], time0s[j], n_transients[j], n_records[j], n_steps[j], params[j],
-                tables[j], grids[j], excitations[j], speeds[j], torques[j], every[j], lyapunov_d0,
-                poincare[j], trajectory[j], trajectory_time[j], stats[j],
-            )  # fmt: skip
-            settling = (settles[j], end_params[j], end_speeds[j], end_torques[j], patterns[j], chunks[j])
-            out_status[j] = integrate_settled(stretch, settling)
+            out_status[j] = integrate_stretch(
+                states[j],
+                phase0s[j],
+                time0s[j],
+                n_transients[j],
+                n_records[j],
+                n_steps[j],
+                params[j],
+                tables[j],
+                ln_torque_grids[j],
+                excitations[j],
+                speeds_bp_rpm[j],
+                torques_bp_nm[j],
+                trajectory_every[j],
+                lyapunov_d0,
+                out_poincare[j],
+                out_trajectory[j],
+                out_trajectory_time[j],
+                out_stats[j],
+            )

@@ -7,7 +7,8 @@ case with these two; :func:`section_period` applies them to one coordinate (the 
 
 :func:`section_settled` is the settling rule of :class:`ecvt_gym.dynamics.Settling` (its vector,
 ``_layout.SE_*``): the recorded section has a period and each of its sub-sequences has stopped moving.  The
-stretch kernel's settling loop (:func:`.settle.integrate_settled`) reads it after every chunk.
+settling loop of :meth:`ecvt_gym.dynamics.StretchJob.run` reads it after every chunk, on the section of
+:func:`forced_section_into`.
 """
 
 from __future__ import annotations
@@ -135,3 +136,22 @@ def section_settled(section, dte_ptp, settle):
     if period < 1:
         return False
     return 2.0 * worst_subsequence_std(section, period) < settle[L.SE_SPREAD_SHARE] * dte_ptp
+
+
+@njit(cache=True, nogil=True)
+def forced_section_into(poincare, pattern, n_before, out):
+    """``out[k] = poincare[k, S_X] - pattern[(n_before + k + 1) % len(pattern)]`` (the samples alone for an
+    empty pattern): the DTE of a record's section points relative to the forcing's pattern, where the
+    record started ``n_before`` mesh periods after the pattern's phase origin (the stretch's start).
+
+    With tooth errors the forcing repeats only after ``span`` mesh periods and a locked motion moves its
+    section point from tooth pair to tooth pair; removing the quasi-static DTE of each sample's tooth pair
+    leaves what the period test should see.
+    """
+    span = pattern.shape[0]
+    for k in range(poincare.shape[0]):
+        x = poincare[k, L.S_X]
+        if span > 0:
+            x -= pattern[(n_before + k + 1) % span]
+        out[k] = x
+    return out
