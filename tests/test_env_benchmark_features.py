@@ -153,6 +153,32 @@ def test_settling_rule_refuses_bad_input_by_name() -> None:
         GearDynamics().job(np.zeros(10), settle=100)
 
 
+def test_batched_settled_jobs_equal_the_jobs_run_one_by_one() -> None:
+    """run_jobs integrates the settling chunks round by round in the batched call (two jobs, then one with
+    chunks left): the results and the chunk counts are those of each job run alone, bit for bit."""
+    from ecvt_gym.dynamics import GearDynamics, Settling, run_jobs
+
+    model = GearDynamics()
+    rule = Settling(max_periods=200, max_period=3)
+
+    def jobs() -> list:
+        cases = ((6000.0, 100.0), (9000.0, 10.0))
+        return [
+            model.job(model.static_state(t), s, t, n_periods=10, n_transient=10, settle=rule)
+            for s, t in cases
+        ]
+
+    batched = jobs()
+    run_jobs(batched)
+    alone = [job.run() for job in jobs()]
+    assert [job.n_settling_chunks for job in alone] == [job.n_settling_chunks for job in batched]
+    assert alone[0].n_settling_chunks < alone[1].n_settling_chunks  # the second settles in later rounds
+    for a, b in zip(batched, alone, strict=True):
+        np.testing.assert_array_equal(a.result().final_state, b.result().final_state)
+        np.testing.assert_array_equal(a.result().poincare_states, b.result().poincare_states)
+        assert a.result().dte_rms_m == b.result().dte_rms_m
+
+
 def test_settled_job_equals_the_python_loop_of_continued_chunks() -> None:
     """GearDynamics.job(settle=...) runs its chunks in StretchJob.run: the same final state, section
     and statistics as a Python loop of continue_job with the rule's test, and the chunks counted."""
