@@ -154,8 +154,8 @@ def test_settling_rule_refuses_bad_input_by_name() -> None:
 
 
 def test_batched_settled_jobs_equal_the_jobs_run_one_by_one() -> None:
-    """run_jobs integrates the settling chunks round by round in the batched call (two jobs, then one with
-    chunks left): the results and the chunk counts are those of each job run alone, bit for bit."""
+    """run_jobs integrates the stretches in one batched call, then each job's settling chunks: the results
+    and the chunk counts are those of each job run alone, bit for bit."""
     from ecvt_gym.dynamics import GearDynamics, Settling, run_jobs
 
     model = GearDynamics()
@@ -172,7 +172,7 @@ def test_batched_settled_jobs_equal_the_jobs_run_one_by_one() -> None:
     run_jobs(batched)
     alone = [job.run() for job in jobs()]
     assert [job.n_settling_chunks for job in alone] == [job.n_settling_chunks for job in batched]
-    assert alone[0].n_settling_chunks < alone[1].n_settling_chunks  # the second settles in later rounds
+    assert 0 < alone[0].n_settling_chunks < alone[1].n_settling_chunks  # both settle, after 1 and 4
     for a, b in zip(batched, alone, strict=True):
         np.testing.assert_array_equal(a.result().final_state, b.result().final_state)
         np.testing.assert_array_equal(a.result().poincare_states, b.result().poincare_states)

@@ -2,13 +2,12 @@
 
 :meth:`GearDynamics.job` validates a stretch's inputs, packs the parameters and allocates the outputs once;
 the job then runs the compiled stretch kernel alone (:meth:`StretchJob.run`) or batched with other jobs
-(:func:`run_jobs`: one compiled call that spreads the jobs over the cores with Numba ``prange``; the threads
-spin briefly between calls, so a vector environment pays no thread wake-up per step), then, under a
-:class:`Settling` rule, its settling chunks: one compiled call each (batched round by round in
-:func:`run_jobs`), the rule's test between them compiled too.  Each job writes only into its own arrays, so a
-batch gives the results of the jobs run one after the other, whatever the thread count.
-:meth:`StretchJob.result` reduces the outputs into a :class:`StretchResult` or raises the job's
-:class:`IntegrationError`.
+(:func:`run_jobs`: one compiled call that spreads the jobs over the cores with Numba
+``prange``; the threads spin briefly between calls, so a vector environment pays no thread wake-up per
+step), then, under a :class:`Settling` rule, its settling chunks: one compiled call each, the rule's
+test between them compiled too.  Each job writes only into its own arrays, so a batch gives the results of
+the jobs run one after the other, whatever the thread count.  :meth:`StretchJob.result` reduces the outputs
+into a :class:`StretchResult` or raises the job's :class:`IntegrationError`.
 """
 
 from __future__ import annotations
@@ -113,31 +112,40 @@ class StretchJob:
         """Integrate the stretch and its settling chunks (once; a second call does nothing); the job."""
         if self.status is None:
             announce_compile(integrate_stretch, "the gear kernel", STRETCH_COMPILE_TIME)
-            self.settling_chunks[0] = 0
             self.status = int(integrate_stretch(*self.kernel_arguments()))
-            while (args := self._chunk_arguments()) is not None:
-                self.status = int(integrate_stretch(*args))
+            self._settle()
         return self
 
-    def _chunk_arguments(self) -> tuple | None:
-        """The kernel's arguments of the next settling chunk, counted in ``settling_chunks``, or None when
-        the job that ran is done: failed, settled by its rule's test on the last record's section, or out of
-        chunks.  A chunk is ``n_record`` more periods from where the last run ended (state, phase and time
-        carried, no transient) at the end point's constant speed and torque: the arguments
-        :meth:`GearDynamics.continue_job` gives the kernel."""
-        chunks = int(self.settling_chunks[0])
-        if self.status != STATUS_OK or chunks >= int(self.settle[SE_MAX_CHUNKS]):
-            return None
-        stats = self.stats
-        before = self.n_transient + chunks * self.n_record
-        section = forced_section_into(self.poincare, self.section_pattern, before, np.empty(self.n_record))
-        if section_settled(section, max(stats.item(ST_DTE_MAX) - stats.item(ST_DTE_MIN), 0.0), self.settle):
-            return None
-        self.settling_chunks[0] = chunks + 1
-        args = list(self.kernel_arguments())
-        args[1], args[2], args[3] = stats.item(ST_FINAL_PHASE), stats.item(ST_FINAL_TIME), 0
-        args[6], args[10], args[11] = self.end_params, self.end_speed_bp_rpm, self.end_torque_bp_nm
-        return tuple(args)
+    def _settle(self) -> None:
+        """The settling chunks after the stretch ran: while the rule's test fails on the last record's
+        section and chunks are left, ``n_record`` more periods from where it ended (state, phase and time
+        carried, no transient) at the end point's constant speed and torque (the kernel's arguments that
+        :meth:`GearDynamics.continue_job` gives)."""
+        max_chunks = int(self.settle[SE_MAX_CHUNKS])
+        chunks = 0
+        if max_chunks > 0 and self.status == STATUS_OK:
+            section = np.empty(self.n_record)
+            stats = self.stats
+            args = list(self.kernel_arguments())
+            args[3], args[6], args[10], args[11] = (
+                0,
+                self.end_params,
+                self.end_speed_bp_rpm,
+                self.end_torque_bp_nm,
+            )
+            while chunks < max_chunks:
+                forced_section_into(
+                    self.poincare, self.section_pattern, self.n_transient + chunks * self.n_record, section
+                )
+                dte_ptp = max(stats.item(ST_DTE_MAX) - stats.item(ST_DTE_MIN), 0.0)
+                if section_settled(section, dte_ptp, self.settle):
+                    break
+                chunks += 1
+                args[1], args[2] = stats.item(ST_FINAL_PHASE), stats.item(ST_FINAL_TIME)
+                self.status = int(integrate_stretch(*args))
+                if self.status != STATUS_OK:
+                    break
+        self.settling_chunks[0] = chunks
 
     @property
     def ok(self) -> bool:
@@ -216,12 +224,12 @@ def _array_kind(a: np.ndarray) -> tuple:
 
 
 def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
-    """Run the jobs that have not run, together, in one compiled call over the cores, then their settling
-    chunks (:class:`Settling`) the same way, round by round, while any job has one to run.
+    """Run the jobs that have not run, together, in one compiled call over the cores, then each job's settling
+    chunks (:class:`Settling`).
 
     :param jobs: the stretches (no two jobs may share an output array: make each with
         :meth:`GearDynamics.job`).
-    :param n_slots: pad the calls to this many entries (at least ``len(jobs)``), so that a caller with ``n``
+    :param n_slots: pad the call to this many entries (at least ``len(jobs)``), so that a caller with ``n``
         jobs per call compiles the batched kernel once, for ``n`` (it is specialised on the count), whatever
         number of them needs running; default ``len(jobs)``.
 
@@ -235,39 +243,19 @@ def run_jobs(jobs: Sequence[StretchJob], n_slots: int | None = None) -> None:
     if len(todo) == 1:
         todo[0].run()
         return
-    n = max(len(todo), n_slots or 0)
-    for job in todo:
-        job.settling_chunks[0] = 0
-    batch = _run_batched([(job, job.kernel_arguments()) for job in todo], n)
-    while True:
-        chunks = [(job, args) for job in batch if (args := job._chunk_arguments()) is not None]
-        if not chunks:
-            return
-        _run_batched(chunks, n)
-
-
-def _run_batched(runs: list[tuple[StretchJob, tuple]], n: int) -> list[StretchJob]:
-    """One compiled call of the stretch kernel over the ``(job, arguments)`` pairs, padded to ``n`` slots
-    (each job's status set); a pair whose argument kinds differ from the first's runs alone, settling chunks
-    included, and is left out of the returned jobs (those of the batched call)."""
-    first = runs[0][1]
-    kinds = [_array_kind(first[i]) for i in _ARRAY_ARGS]
-    shared = [first[i] for i in _SHARED_ARGS]
-    batch, batch_args = [], []
-    for job, a in runs:
+    args = [job.kernel_arguments() for job in todo]
+    kinds = [_array_kind(args[0][i]) for i in _ARRAY_ARGS]
+    shared = [args[0][i] for i in _SHARED_ARGS]
+    batch, batch_args = [todo[0]], [args[0]]
+    for job, a in zip(todo[1:], args[1:], strict=True):
         if all(_array_kind(a[i]) == kind for i, kind in zip(_ARRAY_ARGS, kinds, strict=True)) and all(
             a[i] == value for i, value in zip(_SHARED_ARGS, shared, strict=True)
         ):
             batch.append(job)
             batch_args.append(a)
         else:
-            job.status = int(integrate_stretch(*a))
-            while (more := job._chunk_arguments()) is not None:
-                job.status = int(integrate_stretch(*more))
-    if len(batch) == 1:
-        announce_compile(integrate_stretch, "the gear kernel", STRETCH_COMPILE_TIME)
-        batch[0].status = int(integrate_stretch(*batch_args[0]))
-        return batch
+            job.run()
+    n = max(len(batch), n_slots or 0)
     # the compiled loop hands each thread a contiguous block of slots: spread the jobs evenly over the slots
     # (the others hold inactive copies of the first job, never integrated), so that padding does not pile
     # every job onto the first threads
@@ -293,4 +281,4 @@ def _run_batched(runs: list[tuple[StretchJob, tuple]], n: int) -> list[StretchJo
     codes = status.tolist()
     for slot, job in zip(slots, batch, strict=True):
         job.status = int(codes[slot])
-    return batch
+        job._settle()
