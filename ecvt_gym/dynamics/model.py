@@ -441,14 +441,15 @@ class GearDynamics:
         n_traj = (n_periods * n_steps) // trajectory_every if trajectory_every > 0 else 0
         params = self._pack(np.abs(torques), max_abs_torque)
         if settle is None:
-            # no chunk; the arrays writable like a settled job's (the kernel's types, and one batch for both)
-            settle_vector, end_params, pattern = np.zeros(L.N_SETTLE), params, np.zeros(0)
+            settle_vector, end_params, pattern = np.zeros(L.N_SETTLE), params, np.zeros(0)  # no chunk
         elif not isinstance(settle, Settling):
             raise TypeError(f"settle must be a Settling or None, got {type(settle).__name__}")
         else:
             settle_vector = settle.vector(n_transient, n_periods)
             end_torque = torques.item(-1)
-            end_params = params if torques.size == 1 else self._pack(np.abs(torques[-1:]), abs(end_torque))
+            end_params = params  # the chunks' (at the end torque) where a chunk may run and the torque moves
+            if torques.size > 1 and settle_vector[L.SE_MAX_CHUNKS] > 0:
+                end_params = self._pack(np.abs(torques[-1:]), abs(end_torque))
             pattern = self._section_pattern(end_torque, phase0)
         return StretchJob(
             state=s,  # check_finite_array's own copy
