@@ -2,12 +2,12 @@
 
 :meth:`GearDynamics.job` validates a stretch's inputs, packs the parameters and allocates the outputs once;
 the job then runs the compiled stretch kernel alone (:meth:`StretchJob.run`) or batched with other jobs
-(:func:`run_jobs`: one compiled call that spreads the jobs over the cores with Numba
-``prange``; the threads spin briefly between calls, so a vector environment pays no thread wake-up per
-step), then, under a :class:`Settling` rule, its settling chunks: one compiled call each, the rule's
-test between them compiled too.  Each job writes only into its own arrays, so a batch gives the results of
-the jobs run one after the other, whatever the thread count.  :meth:`StretchJob.result` reduces the outputs
-into a :class:`StretchResult` or raises the job's :class:`IntegrationError`.
+(:func:`run_jobs`: one compiled call that spreads the jobs over the cores with Numba ``prange``; the threads
+spin briefly between calls, so a vector environment pays no thread wake-up per step), then, under a
+:class:`Settling` rule, its settling chunks: one compiled call each, the rule's compiled test between them.
+Each job writes only into its own arrays, so a batch gives the results of the jobs run one after the other,
+whatever the thread count.  :meth:`StretchJob.result` reduces the outputs into a :class:`StretchResult` or
+raises the job's :class:`IntegrationError`.
 """
 
 from __future__ import annotations
@@ -46,13 +46,13 @@ class StretchJob:
     (N_EXC_ROWS, n) the teeth-driven STE and half backlash (not read with the sinusoidal STE);
     ``speed_bp_rpm`` and ``torque_bp_nm`` the breakpoints of pinion speed and torque spread uniformly in
     phase over the stretch; ``trajectory_every`` (0: no trajectory); ``lyapunov``; ``lyapunov_d0`` the twin
-    distance.  Settling (:mod:`ecvt_gym.dynamics.settling`): ``settle`` (N_SETTLE,) the rule's kernel
-    vector (no chunk when its ``SE_MAX_CHUNKS`` is 0), ``end_params``, ``end_speed_bp_rpm`` and
-    ``end_torque_bp_nm`` the chunks' packed parameters and end point, ``section_pattern`` (span,) the
-    forcing's quasi-static section DTE per tooth pair, from the start phase on (m; empty with identical
-    teeth).  Outputs: ``poincare`` (n_record, N_STATE), ``trajectory`` and ``trajectory_time_s``,
-    ``stats`` (N_STAT,) of the last record; ``settling_chunks`` (1,) the chunks run; ``status`` is None
-    until the job ran, then the kernel's ``STATUS_*`` code.
+    distance.  Settling (:mod:`ecvt_gym.dynamics.settling`): ``settle`` (N_SETTLE,) the rule's vector
+    (``SE_*``; no chunk when its ``SE_MAX_CHUNKS`` is 0), ``end_params`` the chunks' packed parameters (at
+    the last torque breakpoint; the chunks run at the last speed and torque breakpoints),
+    ``section_pattern`` (span,) the forcing's quasi-static section DTE per tooth pair, from the start phase
+    on (m; empty with identical teeth).  Outputs: ``poincare`` (n_record, N_STATE), ``trajectory`` and
+    ``trajectory_time_s``, ``stats`` (N_STAT,) of the last record; ``n_settling_chunks`` the chunks run;
+    ``status`` is None until the job ran, then the kernel's ``STATUS_*`` code.
     ``failure_hint(job)`` makes the text saying what to change when the integration fails (the
     :class:`IntegrationError` hint, from the job's own inputs; called only then).
     """
@@ -78,12 +78,10 @@ class StretchJob:
     stats: np.ndarray
     settle: np.ndarray
     end_params: np.ndarray
-    end_speed_bp_rpm: np.ndarray
-    end_torque_bp_nm: np.ndarray
     section_pattern: np.ndarray
-    settling_chunks: np.ndarray
     failure_hint: Callable[[StretchJob], str] = lambda job: ""
     status: int | None = field(default=None)
+    n_settling_chunks: int = 0
 
     def kernel_arguments(self) -> tuple:
         """The arguments of the compiled stretch kernel, in its order."""
@@ -119,33 +117,25 @@ class StretchJob:
     def _settle(self) -> None:
         """The settling chunks after the stretch ran: while the rule's test fails on the last record's
         section and chunks are left, ``n_record`` more periods from where it ended (state, phase and time
-        carried, no transient) at the end point's constant speed and torque (the kernel's arguments that
+        carried, no transient) at the last speed and torque breakpoints (the kernel's arguments that
         :meth:`GearDynamics.continue_job` gives)."""
+        self.n_settling_chunks = 0
         max_chunks = int(self.settle[SE_MAX_CHUNKS])
-        chunks = 0
-        if max_chunks > 0 and self.status == STATUS_OK:
-            section = np.empty(self.n_record)
-            stats = self.stats
-            args = list(self.kernel_arguments())
-            args[3], args[6], args[10], args[11] = (
-                0,
-                self.end_params,
-                self.end_speed_bp_rpm,
-                self.end_torque_bp_nm,
-            )
-            while chunks < max_chunks:
-                forced_section_into(
-                    self.poincare, self.section_pattern, self.n_transient + chunks * self.n_record, section
-                )
-                dte_ptp = max(stats.item(ST_DTE_MAX) - stats.item(ST_DTE_MIN), 0.0)
-                if section_settled(section, dte_ptp, self.settle):
-                    break
-                chunks += 1
-                args[1], args[2] = stats.item(ST_FINAL_PHASE), stats.item(ST_FINAL_TIME)
-                self.status = int(integrate_stretch(*args))
-                if self.status != STATUS_OK:
-                    break
-        self.settling_chunks[0] = chunks
+        if max_chunks == 0 or self.status != STATUS_OK:
+            return
+        args = list(self.kernel_arguments())
+        args[3], args[6], args[10], args[11] = (
+            0,
+            self.end_params,
+            self.speed_bp_rpm[-1:],
+            self.torque_bp_nm[-1:],
+        )
+        while self.n_settling_chunks < max_chunks and not section_settled(*self._section(), self.settle):
+            self.n_settling_chunks += 1
+            args[1], args[2] = self.stats.item(ST_FINAL_PHASE), self.stats.item(ST_FINAL_TIME)
+            self.status = int(integrate_stretch(*args))
+            if self.status != STATUS_OK:
+                return
 
     @property
     def ok(self) -> bool:
@@ -159,15 +149,19 @@ class StretchJob:
         settling rule read last, and what motion indicators should read."""
         if self.status != STATUS_OK:
             raise RuntimeError("section_dte needs a job that ran without a failure")
-        st = self.stats
+        return self._section()
+
+    def _section(self) -> tuple[np.ndarray, float]:
+        """:meth:`section_dte` without the check (the settling loop's read between chunks)."""
         before = self.n_transient + self.n_settling_chunks * self.n_record
         section = forced_section_into(self.poincare, self.section_pattern, before, np.empty(self.n_record))
-        return section, max(st.item(ST_DTE_MAX) - st.item(ST_DTE_MIN), 0.0)
+        stats = self.stats
+        return section, max(stats.item(ST_DTE_MAX) - stats.item(ST_DTE_MIN), 0.0)
 
     @property
-    def n_settling_chunks(self) -> int:
-        """Settling chunks of ``n_record`` periods that ran after the stretch (0 before it ran)."""
-        return int(self.settling_chunks[0]) if self.status is not None else 0
+    def n_periods_integrated(self) -> int:
+        """Mesh periods the job's last run integrated: its transient, its record and its settling chunks."""
+        return self.n_transient + self.n_record * (1 + self.n_settling_chunks)
 
     @property
     def final_phase(self) -> float:

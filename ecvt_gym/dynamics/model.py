@@ -473,10 +473,7 @@ class GearDynamics:
             stats=np.empty(L.N_STAT),
             settle=settle_vector,
             end_params=end_params,
-            end_speed_bp_rpm=speeds[-1:],
-            end_torque_bp_nm=torques[-1:],
             section_pattern=pattern,
-            settling_chunks=np.zeros(1, dtype=np.int64),
             failure_hint=self._failure_hint,
         )
 
@@ -515,7 +512,7 @@ class GearDynamics:
         job.n_transient = 0
         job.settle = np.zeros(L.N_SETTLE)
         job.end_params = job.params
-        job.end_speed_bp_rpm, job.end_torque_bp_nm = job.speed_bp_rpm, job.torque_bp_nm
+        job.n_settling_chunks = 0
         if job.section_pattern.size:
             job.section_pattern = self._section_pattern(torque, job.phase0)
         job.status = None

@@ -110,7 +110,7 @@ class Settling:
         }
         for name, value in checked.items():
             object.__setattr__(self, name, value)
-        # the kernel's vector but the two entries that depend on the stretch (chunks, largest period tried)
+        # the compiled test's vector but the two entries that depend on the stretch (chunks, largest period)
         v = np.zeros(L.N_SETTLE)
         indices = [L.SE_PTP_FLOOR, L.SE_RETURN_TOL_SHARE, L.SE_REL_TOL, L.SE_NOISE_REL_TOL, L.SE_SPREAD_SHARE]
         v[indices] = [
@@ -127,15 +127,16 @@ class Settling:
         return max(0, (self.max_periods - n_transient - n_periods) // n_periods)
 
     def vector(self, n_transient: int, n_periods: int) -> np.ndarray:
-        """The kernel's float64 (N_SETTLE,) rule for a stretch of ``n_transient + n_periods`` periods (a new
-        array each call: a job owns its arrays)."""
+        """The compiled test's float64 (N_SETTLE,) rule for a stretch of ``n_transient + n_periods``
+        periods (a new array each call: a job owns its arrays)."""
         v = self._base_vector.copy()
         v[L.SE_MAX_CHUNKS] = self.chunks_for(n_transient, n_periods)
         v[L.SE_MAX_N] = min(self.max_period, n_periods // self.min_repeats)
         return v
 
     def settled(self, section_dte_m: np.ndarray, dte_ptp_m: float) -> bool:
-        """Whether a recorded section has settled by this rule (the test the compiled loop applies).
+        """Whether a recorded section has settled by this rule (the test :meth:`StretchJob.run` applies
+        between chunks).
 
         :param section_dte_m: the Poincare DTE samples of one record, in time order (m), at least 2.
         :param dte_ptp_m: the DTE peak-to-peak over the record (m, >= 0): the scale of the motion.

@@ -115,18 +115,14 @@ class WindowSettings:
         object.__setattr__(
             self,
             "_settling",
-            Settling(
-                max_periods=self.settle_max_periods if self.classify else 0,
-                max_period=self.max_period,
-                return_tol_share=indicators.PERIOD_TOL_SHARE,
-                ptp_floor_m=indicators.PTP_FLOOR_M,
-            ),
+            Settling(max_periods=self.settle_max_periods if self.classify else 0, max_period=self.max_period),
         )
 
     @property
     def settling(self) -> Settling:
-        """The window's settling rule (no chunk without ``classify``): a 2 % return tolerance of the DTE
-        peak-to-peak as the indicators use, and every sub-sequence of the period within 1 % of it."""
+        """The window's settling rule (no chunk without ``classify``), with the rule's defaults, which the
+        indicators share: a 2 % return tolerance of the DTE peak-to-peak, every sub-sequence of the period
+        within 1 % of it."""
         return self._settling
 
     def steps_for(self, dynamics: GearDynamics, min_speed_rpm: float) -> int:
@@ -352,7 +348,6 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         return quasi_static_window(
             dynamics, plan.end_torque_nm, plan.end_speed_rpm, 0.0, failure=True, message=message
         )
-    n_periods = settings.n_transient + settings.n_record * (1 + job.n_settling_chunks)
     section, section_ptp = job.section_dte()
     res = job.result()
     pdte, ptp = res.poincare_dte_m, res.dte_ptp_m
@@ -386,7 +381,7 @@ def read_window(dynamics: GearDynamics, settings: WindowSettings, plan: WindowPl
         contact_deflection_mean_m=res.contact_deflection_mean_m,
         dynamic_factor=res.dynamic_factor if math.isfinite(res.dynamic_factor) else 0.0,
         steps_per_period=res.steps_per_period,
-        n_periods=n_periods,
+        n_periods=job.n_periods_integrated,
         poincare_dte_m=pdte,
         trace_time_s=trace_t,
         trace_dte_m=trace_x,

@@ -79,8 +79,7 @@ def splittable_core(env: gym.Env, pass_through: tuple[type, ...] = PASS_THROUGH_
 
 def _window_work(job: StretchJob) -> int:
     """RK4 steps of a gear window that ran, its settling chunks included (its cost, up to a factor)."""
-    periods = job.n_transient + job.n_record * (1 + job.n_settling_chunks)
-    return job.steps_per_period * periods * (2 if job.lyapunov else 1)
+    return job.steps_per_period * job.n_periods_integrated * (2 if job.lyapunov else 1)
 
 
 class GearWindowBatch:

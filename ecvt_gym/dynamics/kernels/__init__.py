@@ -22,9 +22,4 @@ from .batch import integrate_stretches, sweep_branches
 from .step import hermite_crossing
 from .stretch import integrate_stretch
 
-__all__ = [
-    "hermite_crossing",
-    "integrate_stretch",
-    "integrate_stretches",
-    "sweep_branches",
-]
+__all__ = ["hermite_crossing", "integrate_stretch", "integrate_stretches", "sweep_branches"]
