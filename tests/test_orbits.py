@@ -192,3 +192,49 @@ def test_tabulated_stiffness_is_read_as_documented():
         tabulated_stiffness(np.ones((2, 4)) * 1e8)
     with pytest.raises(ValueError, match="torques_nm"):
         tabulated_stiffness(lambda ph, t: 1e8, torques_nm=[10.0, 5.0])
+
+
+def test_packed_parameters_follow_the_documented_formulas():
+    """The packed vector's torque-dependent entries, recomputed with numpy from public quantities: the mesh
+    damping at the mean |torque| of the breakpoints, the divergence bound at the largest |torque| on the
+    smallest tabulated stiffness; and the phase-mean stiffness against numpy.interp on the table's rows."""
+    from ecvt_gym.dynamics._layout import P_C_MESH, P_DIVERGENCE_BOUND
+    from ecvt_gym.dynamics.stiffness_table import tabulated_stiffness
+
+    k0 = 3.0e8
+    pair = tabulated_stiffness(
+        lambda ph, t: k0 * (1.0 + 0.2 * np.cos(2 * np.pi * ph)) * (t / 10.0) ** 0.1,
+        n_phase=64,
+        torques_nm=[10.0, 40.0, 100.0, 400.0],
+    )
+    model = GearDynamics(stiffness=pair)
+    p = model.params
+    rows = model.table_n_per_m.mean(axis=1)
+    for t in (0.0, 3.0, 10.0, 25.0, 40.0, 99.0, 400.0, -170.0):
+        lt = np.log(abs(t)) if t != 0.0 else model.ln_torque_grid[0]
+        assert model.mean_mesh_stiffness_n_per_m(t) == np.interp(lt, model.ln_torque_grid, rows)
+    torques = np.array([-30.0, 20.0, 250.0, 120.0])
+    v = model.packed_parameters(torques)
+    mean_abs = np.abs(torques).mean()
+    k_mean = np.interp(np.log(mean_abs), model.ln_torque_grid, rows)
+    cos_b = np.cos(model.base_helix_angle_rad)
+    c_mesh = 2 * p.mesh_damping_ratio * np.sqrt(k_mean * model.equivalent_mass_kg) / cos_b
+    assert v[P_C_MESH] == pytest.approx(c_mesh, rel=1e-13)
+    assert model.mesh_damping_n_s_per_m(mean_abs) == pytest.approx(c_mesh, rel=1e-13)
+    # hand statics at 250 N m on the softest tabulated stiffness (the softest phase of the lowest row)
+    k_min = float(model.excitation.flank_table_n_per_m.min())
+    assert k_min == pytest.approx(0.8 * k0, rel=1e-3)
+    sin_b = np.sin(model.base_helix_angle_rad)
+    f_n = 250.0 / (model.base_radius_pinion_m * cos_b)
+    bearings = f_n * cos_b**2 * (
+        1 / p.pinion_bearing_radial_stiffness_n_per_m + 1 / p.gear_bearing_radial_stiffness_n_per_m
+    ) + f_n * sin_b**2 * (
+        1 / p.pinion_bearing_axial_stiffness_n_per_m + 1 / p.gear_bearing_axial_stiffness_n_per_m
+    )
+    x_static = (p.half_backlash_m + f_n / k_min + bearings) / cos_b
+    bound = 1e3 * (p.half_backlash_m + p.ste_amplitude_m + x_static + 1e-6)
+    assert v[P_DIVERGENCE_BOUND] == pytest.approx(bound, rel=1e-12)
+    # every other entry is the fixed vector's
+    others = np.ones(v.size, dtype=bool)
+    others[[P_C_MESH, P_DIVERGENCE_BOUND]] = False
+    np.testing.assert_array_equal(v[others], model.packed_parameters(5.0)[others])

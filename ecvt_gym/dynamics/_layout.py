@@ -16,8 +16,9 @@ Inside the kernels two more layouts hold the inputs of the RK4 stages (:mod:`ecv
 * the **stage blocks** (``N_STAGE_VALUES`` entries each, ``STAGE_*``): what the right-hand side needs at one
   stage phase; an RK4 step reads three consecutive blocks (start, middle, end phase).
 
-The contact zones (``ZONE_*``) and the kernels' status codes (``STATUS_*``) complete the list.  Every index
-lives here, nowhere else, so that a kernel and its front end cannot drift apart.
+The statics constants (``K_*``: what the static equilibrium, the mesh damping and the torque-dependent
+packing read), the contact zones (``ZONE_*``) and the kernels' status codes (``STATUS_*``) complete the
+list.  Every index lives here, nowhere else, so that a kernel and its front end cannot drift apart.
 """
 
 from __future__ import annotations
@@ -74,6 +75,21 @@ P_LYAP_LENGTH = 20  # length scale of the Lyapunov distance (m); velocities are 
 P_GAP_DAMPING = 21  # share of the mesh damping kept while the teeth are apart (0: contact only, 1: always)
 P_EXCITATION_CYCLES = 22  # 0: the STE is the sinusoid above; n >= 1: the excitation table spans n mesh cycles
 N_PARAM = 23
+
+# --- statics constants: what the static equilibrium, the mesh damping and the packing read (packing.py) -
+K_SIN_BETA_B = 0
+K_COS_BETA_B = 1
+K_BASE_RADIUS_P = 2  # m
+K_K_Y_P = 3  # pinion bearing axial stiffness (N/m)
+K_K_Z_P = 4  # pinion bearing radial stiffness (N/m)
+K_K_Y_G = 5  # gear bearing axial stiffness (N/m)
+K_K_Z_G = 6  # gear bearing radial stiffness (N/m)
+K_HALF_BACKLASH = 7  # the model's half backlash (m)
+K_MESH_DAMPING_RATIO = 8  # zeta_m
+K_MASS_E = 9  # equivalent mass of the DTE coordinate (kg)
+K_K_MIN = 10  # smallest tabulated mesh stiffness of either flank (N/m)
+K_EXCITATION_BOUND = 11  # largest half backlash + largest STE (m)
+N_STATICS = 12
 
 # --- excitation table: the teeth-driven STE and half backlash over the error period (see force_law) ----
 EXC_STE = 0  # flank-mean unloaded transmission error e_m = (e_d + e_c) / 2 along the tooth normal (m)

@@ -21,7 +21,7 @@ from ._compile_notice import announce_compile
 from ._layout import S_X, SE_MAX_CHUNKS, ST_DTE_MAX, ST_DTE_MIN, ST_FINAL_PHASE, ST_FINAL_TIME, STATUS_OK
 from .kernels import integrate_stretch, integrate_stretches
 from .kernels.period import forced_section_into, section_settled
-from .results import MESH_STAT_NAMES, IntegrationError, StretchResult, reduce_stats
+from .results import IntegrationError, StretchResult, reduce_stats
 
 __all__ = ["StretchJob", "run_jobs"]
 
@@ -183,25 +183,20 @@ class StretchJob:
                 float(self.stats[ST_FINAL_TIME]),
                 self.failure_hint(self),
             )
+        # one vector: floats named as StretchResult's fields (lyapunov_per_s only where it was integrated)
         summary = reduce_stats(self.stats, lyapunov=self.lyapunov)
         with_trajectory = self.trajectory_every > 0
         return StretchResult(
             final_state=self.state,
-            final_phase=float(self.stats[ST_FINAL_PHASE]),
-            final_time_s=float(self.stats[ST_FINAL_TIME]),
+            final_phase=self.stats.item(ST_FINAL_PHASE),
+            final_time_s=self.stats.item(ST_FINAL_TIME),
             poincare_states=self.poincare,
             poincare_dte_m=self.poincare[:, S_X].copy(),
-            dte_mean_m=float(summary["dte_mean_m"]),
-            dte_rms_m=float(summary["dte_rms_m"]),
-            dte_min_m=float(summary["dte_min_m"]),
-            dte_max_m=float(summary["dte_max_m"]),
-            contact_loss_share=float(summary["contact_loss_share"]),
-            back_contact_share=float(summary["back_contact_share"]),
-            lyapunov_per_s=float(summary["lyapunov_per_s"]) if self.lyapunov else None,
             trajectory_time_s=self.trajectory_time_s if with_trajectory else None,
             trajectory=self.trajectory if with_trajectory else None,
             steps_per_period=int(self.steps_per_period),
-            **{name: float(summary[name]) for name in MESH_STAT_NAMES},
+            **({} if self.lyapunov else {"lyapunov_per_s": None}),
+            **summary,
         )
 
 

@@ -24,6 +24,7 @@ from .._validation import check_finite, check_finite_array, check_int_range, che
 from . import _layout as L
 from .excitation import MeshExcitation, mesh_excitation
 from .jobs import StretchJob
+from .kernels import packing as K
 from .parameters import DynamicParameters
 from .results import IntegrationError, StretchResult
 from .settling import Settling
@@ -46,14 +47,6 @@ MAX_PERIODS = 50_000_000
 
 #: the state entries :meth:`GearDynamics._static_displacements` gives, in its order (velocities stay 0)
 _STATIC_COORDINATES = [L.S_Y_P, L.S_Z_P, L.S_Y_G, L.S_Z_G, L.S_X]
-
-
-def _extremes(values: np.ndarray) -> tuple[float, float]:
-    """``(min, max)`` of finite 1-D breakpoints as floats (a short array through a list: no numpy call)."""
-    if values.size <= 64:
-        as_list = values.tolist()
-        return min(as_list), max(as_list)
-    return float(values.min()), float(values.max())
 
 
 class GearDynamics:
@@ -107,14 +100,10 @@ class GearDynamics:
         #: the mesh excitation: ``excitation.kind`` is "teeth" or "sinusoid"
         self.excitation: MeshExcitation = mesh_excitation(stiffness)
         self.excitation.check_backlash(params)
-        #: the excitation's share of every stretch's divergence bound: largest half backlash + largest STE (m)
-        ex = self.excitation
-        self._excitation_bound_m = ex.half_backlash_bound_m(params) + ex.ste_bound_m(params)
         #: drive-flank mesh stiffness (n_torque, n_phase) along the tooth normal (N/m) and its ln|T| grid
         self.table_n_per_m = self.excitation.drive_table_n_per_m
         self.ln_torque_grid = self.excitation.ln_torque_grid
         self._row_means = self.table_n_per_m.mean(axis=1)
-        self._k_min = float(self.excitation.flank_table_n_per_m.min())
         self.base_radius_pinion_m = check_range("base_radius_pinion_m", geo.base_radius_pinion_m, 0.0, 10.0)
         self.base_radius_gear_m = check_range("base_radius_gear_m", geo.base_radius_gear_m, 0.0, 10.0)
         self.base_helix_angle_rad = check_range("base_helix_angle_rad", geo.base_helix_angle_rad, 0.0, 1.4)
@@ -135,6 +124,21 @@ class GearDynamics:
         #: equivalent mass of the DTE coordinate, m_e = I_p I_g / (I_p r_bg^2 + I_g r_bp^2) (kg)
         self.equivalent_mass_kg = i_p * i_g / (i_p * r_g**2 + i_g * r_p**2)
         self._base_vector = self._pack_fixed()
+        #: the constants of the statics and of the torque-dependent packing (``K_*`` of the layout); the
+        #: last: the excitation's share of every divergence bound, largest half backlash + largest STE (m)
+        ex, statics = self.excitation, np.zeros(L.N_STATICS)
+        statics[[L.K_SIN_BETA_B, L.K_COS_BETA_B, L.K_BASE_RADIUS_P, L.K_MASS_E]] = (
+            math.sin(self.base_helix_angle_rad), math.cos(self.base_helix_angle_rad),
+            self.base_radius_pinion_m, self.equivalent_mass_kg,
+        )  # fmt: skip
+        statics[[L.K_K_Y_P, L.K_K_Z_P, L.K_K_Y_G, L.K_K_Z_G, L.K_HALF_BACKLASH, L.K_MESH_DAMPING_RATIO]] = (
+            params.pinion_bearing_axial_stiffness_n_per_m, params.pinion_bearing_radial_stiffness_n_per_m,
+            params.gear_bearing_axial_stiffness_n_per_m, params.gear_bearing_radial_stiffness_n_per_m,
+            params.half_backlash_m, params.mesh_damping_ratio,
+        )  # fmt: skip
+        statics[L.K_K_MIN] = float(ex.flank_table_n_per_m.min())
+        statics[L.K_EXCITATION_BOUND] = ex.half_backlash_bound_m(params) + ex.ste_bound_m(params)
+        self._statics = statics
         k_max = float(self.excitation.flank_table_n_per_m.max())
         #: highest natural frequency of the linearised model at the table's largest stiffness (Hz)
         self.fastest_mode_hz = float(self.natural_frequencies_hz(k_max)[-1])
@@ -225,13 +229,7 @@ class GearDynamics:
 
     def mean_mesh_stiffness_n_per_m(self, torque_nm: float) -> float:
         """Phase-mean of the table's mesh stiffness at |torque| (linear in ln|T|, clamped like the kernel)."""
-        grid = self.ln_torque_grid
-        rows = self._row_means
-        if rows.size == 1:
-            return float(rows[0])
-        t = abs(float(torque_nm))
-        lt = math.log(t) if t > 0.0 else grid[0]
-        return float(np.interp(lt, grid, rows))
+        return float(K.mean_mesh_stiffness(float(torque_nm), self._row_means, self.ln_torque_grid))
 
     def mesh_damping_n_s_per_m(self, torque_nm: float) -> float:
         """Mesh damping c_m = 2 zeta_m sqrt(k_mean(|T|) m_e) / cos(beta_b) along the normal (N s/m).
@@ -239,13 +237,7 @@ class GearDynamics:
         m_e / cos^2(beta_b) is the mass the DTE coordinate presents along the tooth normal, so zeta_m is the
         damping ratio of the torsional mesh mode on rigid bearings.
         """
-        k = self.mean_mesh_stiffness_n_per_m(torque_nm)
-        return (
-            2.0
-            * self.params.mesh_damping_ratio
-            * math.sqrt(k * self.equivalent_mass_kg)
-            / math.cos(self.base_helix_angle_rad)
-        )
+        return float(K.mesh_damping(float(torque_nm), self._row_means, self.ln_torque_grid, self._statics))
 
     def _pack_fixed(self) -> np.ndarray:
         p = self.params
@@ -286,15 +278,19 @@ class GearDynamics:
         return self._pack(abs_torques, float(abs_torques.max()))
 
     def _pack(self, abs_torques: np.ndarray, max_abs_torque_nm: float) -> np.ndarray:
-        """:meth:`packed_parameters` from ``|torque|`` (1-D float64) and its maximum."""
-        v = self._base_vector.copy()
+        """:meth:`packed_parameters` from ``|torque|`` (1-D float64) and its maximum (one compiled call:
+        :func:`ecvt_gym.dynamics.kernels.packing.pack_parameters`)."""
         mean_abs_torque = (
             max_abs_torque_nm if abs_torques.size == 1 else float(abs_torques.sum()) / abs_torques.size
         )
-        v[L.P_C_MESH] = self.mesh_damping_n_s_per_m(mean_abs_torque)
-        x_static = abs(self._static_displacements(max_abs_torque_nm, self._k_min, 0.0)[-1])
-        v[L.P_DIVERGENCE_BOUND] = 1.0e3 * (self._excitation_bound_m + x_static + 1e-6)
-        return v
+        return K.pack_parameters(
+            self._base_vector,
+            mean_abs_torque,
+            max_abs_torque_nm,
+            self._row_means,
+            self.ln_torque_grid,
+            self._statics,
+        )
 
     # ----- statics ------------------------------------------------------------------------------------------
     def _static_coordinates(
@@ -308,17 +304,10 @@ class GearDynamics:
         self, torque_nm: float, k_mesh: float, ste_m: float, half_backlash_m: float | None = None
     ) -> tuple[float, float, float, float, float]:
         """``(y_p, z_p, y_g, z_g, x)`` of the static equilibrium (m) at a torque, mesh stiffness, STE and half
-        backlash (default the model's): the bearings' deflections under the normal mesh force and the DTE."""
-        p = self.params
-        b = p.half_backlash_m if half_backlash_m is None else half_backlash_m
-        sb, cb = math.sin(self.base_helix_angle_rad), math.cos(self.base_helix_angle_rad)
-        f_n = torque_nm / (self.base_radius_pinion_m * cb)  # normal mesh force from m_e x'' = 0
-        y_p = -f_n * sb / p.pinion_bearing_axial_stiffness_n_per_m
-        z_p = -f_n * cb / p.pinion_bearing_radial_stiffness_n_per_m
-        y_g = f_n * sb / p.gear_bearing_axial_stiffness_n_per_m
-        z_g = f_n * cb / p.gear_bearing_radial_stiffness_n_per_m
-        delta = math.copysign(b, torque_nm) + f_n / k_mesh if torque_nm != 0.0 else 0.0
-        return y_p, z_p, y_g, z_g, (delta + ste_m - (z_p - z_g) * cb - (y_p - y_g) * sb) / cb
+        backlash (default the model's): the bearings' deflections under the normal mesh force and the DTE
+        (:func:`ecvt_gym.dynamics.kernels.packing.static_displacements`)."""
+        b = self.params.half_backlash_m if half_backlash_m is None else half_backlash_m
+        return K.static_displacements(float(torque_nm), float(k_mesh), float(ste_m), float(b), self._statics)
 
     def quasi_static_dte_m(self, torque_nm: float, phases: Sequence[float] | np.ndarray) -> np.ndarray:
         """Static DTE (m) at each mesh phase (cycles) under a constant torque: the loaded static transmission
@@ -410,16 +399,14 @@ class GearDynamics:
         s = check_finite_array("state", state, ndim=1)
         if s.shape != (L.N_STATE,):
             raise ValueError(f"state must have shape ({L.N_STATE},), got {s.shape}")
-        speeds = self._breakpoints("speed_rpm", speed_rpm)
-        speed_min, speed_max = _extremes(speeds)
+        speeds, speed_min, speed_max = self._breakpoints("speed_rpm", speed_rpm)
         if speed_min <= 0.0 or speed_max > MAX_SPEED_RPM:
             bad = speeds[(speeds <= 0.0) | (speeds > MAX_SPEED_RPM)][0]
             raise ValueError(
                 f"speed_rpm must be in (0, {MAX_SPEED_RPM:g}] rpm everywhere in a stretch "
                 f"(the mesh phase is the integration variable), got {bad!r}"
             )
-        torques = self._breakpoints("torque_nm", torque_nm)
-        torque_min, torque_max = _extremes(torques)
+        torques, torque_min, torque_max = self._breakpoints("torque_nm", torque_nm)
         max_abs_torque = max(-torque_min, torque_max)
         if max_abs_torque > self.max_torque_nm:
             raise ValueError(
@@ -564,13 +551,22 @@ class GearDynamics:
     sweep = run_sweep_points
 
     @staticmethod
-    def _breakpoints(name: str, values: Any) -> np.ndarray:
+    def _breakpoints(name: str, values: Any) -> tuple[np.ndarray, float, float]:
+        """``(breakpoints, min, max)``: a contiguous float64 1-D copy of finite scalar or 1-D ``values`` and
+        its extremes as floats (a short float64 array read once through a list: its sum is finite exactly
+        when every entry is, unless finite entries overflow, which takes the full check)."""
         if type(values) is float and values - values == 0.0:  # a finite Python float: no array to check
-            return np.full(1, values)
+            return np.full(1, values), values, values
+        short = type(values) is np.ndarray and values.ndim == 1 and values.size <= 64
+        if short and values.dtype == np.float64:
+            as_list = values.tolist()
+            if as_list and math.isfinite(sum(as_list)):
+                return values.copy(), min(as_list), max(as_list)
         arr = check_finite_array(name, values)
         if arr.ndim > 1:
             raise ValueError(f"{name} must be a scalar or 1-D breakpoints, got shape {arr.shape}")
-        return np.ascontiguousarray(arr.ravel(), dtype=np.float64)
+        arr = np.ascontiguousarray(arr.ravel(), dtype=np.float64)
+        return arr, float(arr.min()), float(arr.max())
 
     def _failure_hint(self, job: StretchJob) -> str:
         """What to change when a stretch with this job's inputs fails (the :class:`IntegrationError` hint)."""

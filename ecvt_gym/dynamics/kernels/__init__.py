@@ -8,6 +8,8 @@
 * :mod:`.stretch`: one whole stretch in one call (step loop, statistics, Lyapunov twin);
 * :mod:`.period`: the period test of a Poincare section, the section relative to the forcing's pattern and
   the settling rule (read between the chunks of a settled stretch);
+* :mod:`.packing`: the torque-dependent entries of a stretch's parameter vector, the model's statics and
+  mesh damping (called from :class:`ecvt_gym.dynamics.GearDynamics`, once per stretch);
 * :mod:`.batch`: the ``prange`` drivers (independent stretches, sweep branches).
 
 Only :mod:`ecvt_gym.dynamics` calls them; the layouts of their arrays are in :mod:`ecvt_gym.dynamics._layout`.
