@@ -3,6 +3,8 @@ gear-parameter randomisation and observation hygiene (contracts and physics agai
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -182,7 +184,7 @@ def test_batched_settled_jobs_equal_the_jobs_run_one_by_one() -> None:
 def test_settled_job_equals_the_python_loop_of_continued_chunks() -> None:
     """GearDynamics.job(settle=...) runs its chunks in StretchJob.run: the same final state, section
     and statistics as a Python loop of continue_job with the rule's test, and the chunks counted."""
-    from ecvt_gym.dynamics import GearDynamics, Settling
+    from ecvt_gym.dynamics import GearDynamics, Settling, StretchResult
 
     model = GearDynamics()
     rule = Settling(max_periods=200, max_period=3)
@@ -199,6 +201,14 @@ def test_settled_job_equals_the_python_loop_of_continued_chunks() -> None:
     np.testing.assert_array_equal(a.final_state, b.final_state)
     np.testing.assert_array_equal(a.poincare_dte_m, b.poincare_dte_m)
     assert (a.final_phase, a.dte_rms_m, a.dte_ptp_m) == (b.final_phase, b.dte_rms_m, b.dte_ptp_m)
+    # the section the settled job hands on is its last record's, relative to nothing with identical teeth
+    section, ptp = settled_job.section_dte()
+    np.testing.assert_array_equal(section, a.poincare_states[:, 4])
+    assert ptp == a.dte_ptp_m
+    # the result is a whole StretchResult: every field set, equal to one built field by field
+    fields = {f.name: getattr(a, f.name) for f in dataclasses.fields(a)}
+    assert sorted(vars(a)) == sorted(fields)
+    assert StretchResult(**fields) == a
     # without a rule, or with no budget beyond the stretch, nothing follows the stretch
     budget = Settling(max_periods=20)
     fixed = model.job(s0, speeds, torques, n_periods=10, n_transient=10, settle=budget).run()

@@ -82,6 +82,8 @@ class StretchJob:
     failure_hint: Callable[[StretchJob], str] = lambda job: ""
     status: int | None = field(default=None)
     n_settling_chunks: int = 0
+    #: the last record's (section, ptp) where the settling loop read it (None: read it on demand)
+    _last_section: tuple[np.ndarray, float] | None = field(default=None, repr=False)
 
     def kernel_arguments(self) -> tuple:
         """The arguments of the compiled stretch kernel, in its order."""
@@ -120,6 +122,7 @@ class StretchJob:
         carried, no transient) at the last speed and torque breakpoints (the kernel's arguments that
         :meth:`GearDynamics.continue_job` gives)."""
         self.n_settling_chunks = 0
+        self._last_section = None
         max_chunks = int(self.settle[SE_MAX_CHUNKS])
         if max_chunks == 0 or self.status != STATUS_OK:
             return
@@ -130,7 +133,11 @@ class StretchJob:
             self.speed_bp_rpm[-1:],
             self.torque_bp_nm[-1:],
         )
-        while self.n_settling_chunks < max_chunks and not section_settled(*self._section(), self.settle):
+        while self.n_settling_chunks < max_chunks:
+            section = self._section()
+            if section_settled(*section, self.settle):
+                self._last_section = section  # the record the result holds
+                return
             self.n_settling_chunks += 1
             args[1], args[2] = self.stats.item(ST_FINAL_PHASE), self.stats.item(ST_FINAL_TIME)
             self.status = int(integrate_stretch(*args))
@@ -146,10 +153,11 @@ class StretchJob:
         """``(section_dte_m, dte_ptp_m)`` of a job that ran without a failure: the DTE at the Poincare
         section of the last record relative to :attr:`section_pattern` (the samples themselves with identical
         teeth: ``result().poincare_dte_m``), and the DTE peak-to-peak over the recorded steps (m): what the
-        settling rule read last, and what motion indicators should read."""
+        settling rule read last (the array it read, where it read the last record: do not modify it), and
+        what motion indicators should read."""
         if self.status != STATUS_OK:
             raise RuntimeError("section_dte needs a job that ran without a failure")
-        return self._section()
+        return self._last_section or self._section()
 
     def _section(self) -> tuple[np.ndarray, float]:
         """:meth:`section_dte` without the check (the settling loop's read between chunks)."""
@@ -183,10 +191,10 @@ class StretchJob:
                 float(self.stats[ST_FINAL_TIME]),
                 self.failure_hint(self),
             )
-        # one vector: floats named as StretchResult's fields (lyapunov_per_s only where it was integrated)
-        summary = reduce_stats(self.stats, lyapunov=self.lyapunov)
+        # the reduced floats are named as StretchResult's fields (lyapunov_per_s where it was integrated)
+        fields = reduce_stats(self.stats, lyapunov=self.lyapunov)
         with_trajectory = self.trajectory_every > 0
-        return StretchResult(
+        fields.update(
             final_state=self.state,
             final_phase=self.stats.item(ST_FINAL_PHASE),
             final_time_s=self.stats.item(ST_FINAL_TIME),
@@ -195,9 +203,10 @@ class StretchJob:
             trajectory_time_s=self.trajectory_time_s if with_trajectory else None,
             trajectory=self.trajectory if with_trajectory else None,
             steps_per_period=int(self.steps_per_period),
-            **({} if self.lyapunov else {"lyapunov_per_s": None}),
-            **summary,
         )
+        if not self.lyapunov:
+            fields["lyapunov_per_s"] = None
+        return StretchResult._from_fields(fields)
 
 
 # positions of the kernel's arguments (see StretchJob.kernel_arguments), by kind, for the batched call

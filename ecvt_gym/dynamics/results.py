@@ -170,6 +170,15 @@ class StretchResult:
     static_mesh_force_n: float
     dynamic_factor: float
 
+    @classmethod
+    def _from_fields(cls, fields: dict) -> StretchResult:
+        """The result holding ``fields`` (every field by name, as :meth:`StretchJob.result` gives them), all
+        set at once: a frozen dataclass's ``__init__`` sets each through ``object.__setattr__``, about 8 us
+        for these 24 in a step loop."""
+        record = object.__new__(cls)
+        record.__dict__.update(fields)
+        return record
+
     @property
     def dte_ptp_m(self) -> float:
         """Peak-to-peak DTE over the recorded steps (m): the alternating DTE, free of the backlash datum."""
