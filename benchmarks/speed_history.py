@@ -17,7 +17,9 @@ that a load change on the shared machine hits every commit alike, through the pu
   version that refuses one runs its defaults, and its "keywords taken" column reads 0).
 
 Prints the best and the median round of each commit (each row's figures from one round, ranked by its first
-figure); the worktrees are removed at the end.
+figure), then each commit's first figure against the first commit's in the same round: the median of those
+paired ratios and their quartiles (a round's commits run seconds apart, so a change of the host's speed
+between rounds cancels in the ratio); the worktrees are removed at the end.
 """
 
 from __future__ import annotations
@@ -191,7 +193,34 @@ def main(argv: list[str] | None = None) -> int:
         best, median = best_and_median(rounds, names[0], more_is_better)
         cells = [f"{best[name]:.1f} / {median[name]:.1f}" for name in names]
         print(f"| {commit} | {' | '.join(cells)} |")
+    first = args.commits[0]
+    if len(args.commits) > 1:
+        print(f"\n| commit | {names[0]} against {first} in the same round: median (quartiles) | rounds |")
+        print("|---|---|---|")
+        for commit in args.commits[1:]:
+            ratios = paired_ratios(results[commit], results[first], names[0])
+            low, mid, high = quartiles(ratios)
+            print(f"| {commit} | {mid:.3f} ({low:.3f} - {high:.3f}) | {len(ratios)} |")
     return 0
+
+
+def paired_ratios(rounds: list[dict[str, float]], reference: list[dict[str, float]], key: str) -> list[float]:
+    """``key`` of each round over the reference's in the same round."""
+    return [r[key] / ref[key] for r, ref in zip(rounds, reference, strict=True)]
+
+
+def quartiles(values: list[float]) -> tuple[float, float, float]:
+    """``(q1, median, q3)`` of the values (linear interpolation between order statistics)."""
+    ordered = sorted(values)
+    n = len(ordered)
+
+    def at(q: float) -> float:
+        x = q * (n - 1)
+        i = int(x)
+        j = min(i + 1, n - 1)
+        return ordered[i] + (x - i) * (ordered[j] - ordered[i])
+
+    return at(0.25), at(0.5), at(0.75)
 
 
 def best_and_median(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is not an installed package
@@ -44,6 +45,17 @@ def test_history_rows_come_whole_from_one_round() -> None:
     assert median == {"steps/s": 2400.0, "us": 1e6 / 2400.0}
     best, median = speed_history.best_and_median(rounds, "us", more_is_better=False)
     assert best["steps/s"] == 2600.0 and median["steps/s"] == 2400.0
+
+
+def test_history_ratios_pair_each_round_with_the_reference_round() -> None:
+    # a host twice as slow in round 2 slows both commits alike: the paired ratio stays 0.9
+    ref = [{"steps/s": 2000.0}, {"steps/s": 1000.0}, {"steps/s": 2000.0}]
+    new = [{"steps/s": 1800.0}, {"steps/s": 900.0}, {"steps/s": 1800.0}]
+    assert speed_history.paired_ratios(new, ref, "steps/s") == pytest.approx([0.9, 0.9, 0.9])
+    # quartiles by linear interpolation between order statistics (numpy's default)
+    values = [0.7, 1.0, 0.8, 0.95, 0.9]
+    assert speed_history.quartiles(values) == pytest.approx(tuple(np.percentile(values, [25, 50, 75])))
+    assert speed_history.quartiles([1.2]) == (1.2, 1.2, 1.2)
 
 
 def test_tooth_error_tool_reads_the_env_and_the_raw_section() -> None:
