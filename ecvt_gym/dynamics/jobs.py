@@ -20,7 +20,7 @@ import numpy as np
 from ._compile_notice import announce_compile
 from ._layout import S_X, SE_MAX_CHUNKS, ST_DTE_MAX, ST_DTE_MIN, ST_FINAL_PHASE, ST_FINAL_TIME, STATUS_OK
 from .kernels import integrate_stretch, integrate_stretches
-from .kernels.period import forced_section_into, section_settled
+from .kernels.period import forced_section_into, record_settled
 from .results import IntegrationError, StretchResult, reduce_stats
 
 __all__ = ["StretchJob", "run_jobs"]
@@ -133,10 +133,13 @@ class StretchJob:
             self.speed_bp_rpm[-1:],
             self.torque_bp_nm[-1:],
         )
+        section = np.empty(self.n_record)
         while self.n_settling_chunks < max_chunks:
-            section = self._section()
-            if section_settled(*section, self.settle):
-                self._last_section = section  # the record the result holds
+            ptp = self._dte_ptp()
+            if record_settled(
+                self.poincare, self.section_pattern, self._record_start(), ptp, self.settle, section
+            ):
+                self._last_section = section, ptp  # the record the result holds
                 return
             self.n_settling_chunks += 1
             args[1], args[2] = self.stats.item(ST_FINAL_PHASE), self.stats.item(ST_FINAL_TIME)
@@ -160,11 +163,20 @@ class StretchJob:
         return self._last_section or self._section()
 
     def _section(self) -> tuple[np.ndarray, float]:
-        """:meth:`section_dte` without the check (the settling loop's read between chunks)."""
-        before = self.n_transient + self.n_settling_chunks * self.n_record
-        section = forced_section_into(self.poincare, self.section_pattern, before, np.empty(self.n_record))
+        """:meth:`section_dte` read from the record (where the settling loop did not read the last one)."""
+        out = np.empty(self.n_record)
+        return forced_section_into(
+            self.poincare, self.section_pattern, self._record_start(), out
+        ), self._dte_ptp()
+
+    def _record_start(self) -> int:
+        """Mesh periods from the stretch's start to the last record's (the section pattern's phase)."""
+        return self.n_transient + self.n_settling_chunks * self.n_record
+
+    def _dte_ptp(self) -> float:
+        """The DTE peak-to-peak over the last record's steps (m)."""
         stats = self.stats
-        return section, max(stats.item(ST_DTE_MAX) - stats.item(ST_DTE_MIN), 0.0)
+        return max(stats.item(ST_DTE_MAX) - stats.item(ST_DTE_MIN), 0.0)
 
     @property
     def n_periods_integrated(self) -> int:

@@ -278,14 +278,17 @@ class GearDynamics:
         return self._pack(abs_torques, float(abs_torques.max()))
 
     def _pack(self, abs_torques: np.ndarray, max_abs_torque_nm: float) -> np.ndarray:
-        """:meth:`packed_parameters` from ``|torque|`` (1-D float64) and its maximum (one compiled call:
-        :func:`ecvt_gym.dynamics.kernels.packing.pack_parameters`)."""
-        mean_abs_torque = (
-            max_abs_torque_nm if abs_torques.size == 1 else float(abs_torques.sum()) / abs_torques.size
-        )
+        """:meth:`packed_parameters` from ``|torque|`` (1-D float64) and its maximum."""
+        if abs_torques.size == 1:
+            return self._pack_at(max_abs_torque_nm, max_abs_torque_nm)
+        return self._pack_at(float(abs_torques.sum()) / abs_torques.size, max_abs_torque_nm)
+
+    def _pack_at(self, mean_abs_torque_nm: float, max_abs_torque_nm: float) -> np.ndarray:
+        """The packed vector at a mean and a largest |torque| (N m), in one compiled call
+        (:func:`ecvt_gym.dynamics.kernels.packing.pack_parameters`)."""
         return K.pack_parameters(
             self._base_vector,
-            mean_abs_torque,
+            mean_abs_torque_nm,
             max_abs_torque_nm,
             self._row_means,
             self.ln_torque_grid,
@@ -436,7 +439,7 @@ class GearDynamics:
             end_torque = torques.item(-1)
             end_params = params  # the chunks' (at the end torque) where a chunk may run and the torque moves
             if torques.size > 1 and settle_vector[L.SE_MAX_CHUNKS] > 0:
-                end_params = self._pack(np.abs(torques[-1:]), abs(end_torque))
+                end_params = self._pack_at(abs(end_torque), abs(end_torque))
             pattern = self._section_pattern(end_torque, phase0)
         return StretchJob(
             state=s,  # check_finite_array's own copy
@@ -491,7 +494,7 @@ class GearDynamics:
         torque = self._check_torque("torque_nm", torque_nm)
         if job.torque_bp_nm.size != 1 or job.torque_bp_nm[0] != torque:
             torques = np.full(1, torque)
-            job.params = self._pack(np.abs(torques), max(-torque, torque))
+            job.params = self._pack_at(abs(torque), abs(torque))
             job.torque_bp_nm = torques
         job.speed_bp_rpm = np.full(1, speed)
         job.phase0 = job.final_phase

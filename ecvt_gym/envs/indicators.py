@@ -61,7 +61,7 @@ def poincare_spread(poincare_dte_m: np.ndarray, dte_ptp_m: float) -> float:
 def std_of(values: list[float]) -> float:
     """Population standard deviation of a few tens of floats (plain floats beat numpy's call overhead)."""
     mean = math.fsum(values) / len(values)
-    return math.sqrt(math.fsum((v - mean) ** 2 for v in values) / len(values))
+    return math.sqrt(math.fsum([(v - mean) ** 2 for v in values]) / len(values))
 
 
 def motion_code(

@@ -8,7 +8,7 @@ case with these two; :func:`section_period` applies them to one coordinate (the 
 :func:`section_settled` is the settling rule of :class:`ecvt_gym.dynamics.Settling` (its vector,
 ``_layout.SE_*``): the recorded section has a period and each of its sub-sequences has stopped moving.  The
 settling loop of :meth:`ecvt_gym.dynamics.StretchJob.run` reads it after every chunk, on the section of
-:func:`forced_section_into`.
+:func:`forced_section_into` (both in one call: :func:`record_settled`).
 """
 
 from __future__ import annotations
@@ -155,3 +155,10 @@ def forced_section_into(poincare, pattern, n_before, out):
             x -= pattern[(n_before + k + 1) % span]
         out[k] = x
     return out
+
+
+@njit(cache=True, nogil=True)
+def record_settled(poincare, pattern, n_before, dte_ptp, settle, out):
+    """:func:`section_settled` on the section of a record (:func:`forced_section_into` into ``out``), in one
+    call: the settling loop's test after each chunk (``out`` then holds the section it read)."""
+    return section_settled(forced_section_into(poincare, pattern, n_before, out), dte_ptp, settle)
