@@ -83,7 +83,7 @@ class StretchJob:
     status: int | None = field(default=None)
     n_settling_chunks: int = 0
     #: the last record's (section, ptp) where the settling loop read it (None: read it on demand)
-    _last_section: tuple[np.ndarray, float] | None = field(default=None, repr=False)
+    _last_section: tuple[np.ndarray, float] | None = field(default=None, init=False, repr=False)
 
     def kernel_arguments(self) -> tuple:
         """The arguments of the compiled stretch kernel, in its order."""
@@ -165,9 +165,8 @@ class StretchJob:
     def _section(self) -> tuple[np.ndarray, float]:
         """:meth:`section_dte` read from the record (where the settling loop did not read the last one)."""
         out = np.empty(self.n_record)
-        return forced_section_into(
-            self.poincare, self.section_pattern, self._record_start(), out
-        ), self._dte_ptp()
+        section = forced_section_into(self.poincare, self.section_pattern, self._record_start(), out)
+        return section, self._dte_ptp()
 
     def _record_start(self) -> int:
         """Mesh periods from the stretch's start to the last record's (the section pattern's phase)."""
