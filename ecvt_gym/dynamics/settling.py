@@ -6,9 +6,9 @@ integrated, goes on in chunks of ``n_periods`` mesh periods at the end point's c
 (state, phase and time carried) while the recorded section has not settled, until the stretch would exceed
 ``max_periods``; the outputs are those of the last chunk, and :attr:`StretchJob.n_settling_chunks` says
 how many ran.  :meth:`StretchJob.run` runs the chunks, each one call of the compiled stretch kernel with the
-arguments :meth:`GearDynamics.continue_job` would give it, the test between them compiled too (a loop inside
-one compiled call was measured: no faster within the noise of a step, and 9 s more of first compilation,
-the stretch kernel being compiled again as its callee).
+arguments :meth:`GearDynamics.continue_job` would give it, the test between them compiled too.  The loop
+stays in Python because a compiled caller would compile the stretch kernel again as its callee (about 9 s
+more of first compilation) for no speed measurable in an env step.
 
 The section is settled when the DTE peak-to-peak is at most ``ptp_floor_m`` (nothing moves), or when the
 Poincare DTE samples have a period ``n <= max_period`` (each returns after ``n`` sections within
@@ -141,7 +141,6 @@ class Settling:
         :param section_dte_m: the Poincare DTE samples of one record, in time order (m), at least 2.
         :param dte_ptp_m: the DTE peak-to-peak over the record (m, >= 0): the scale of the motion.
         """
-        x = check_finite_array("section_dte_m", section_dte_m, ndim=1, min_len=2)
+        section = check_finite_array("section_dte_m", section_dte_m, ndim=1, min_len=2)  # contiguous float64
         ptp = check_range("dte_ptp_m", dte_ptp_m, 0.0, math.inf, unit="m", high_inclusive=False)
-        section = np.ascontiguousarray(x, dtype=np.float64)
         return bool(section_settled(section, ptp, self.vector(0, section.size)))
